@@ -1,0 +1,1 @@
+"""Task domains: Gymnasium environments with a supervisor, a demonstrator and a cost."""

@@ -1,0 +1,59 @@
+"""The contract every domain environment fulfils so the learner can drive it.
+
+A domain is a ``gymnasium.Env`` whose observation *is* the feature vector the policy and
+the query selectors see (HOG for driving, the flattened pose for needle insertion, object
+poses and joint angles for grasping). On top of the Gymnasium API it offers the two
+oracles of the paper (Sec. III): the supervisor, who labels a state with a control, and the
+demonstrator who provides the initial demonstrations D0; plus snapshots so that states
+visited during a roll-out can be labelled afterwards, and the task's cost.
+
+The *trial* (a track, a nominal start pose, a clutter layout) is fixed at construction by
+``trial_seed``; ``reset(seed=...)`` draws the per-episode randomness (start noise, target
+pose) from ``self.np_random``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, ClassVar, Literal
+
+import gymnasium as gym
+import numpy as np
+
+ControlType = Literal["discrete", "continuous"]
+
+
+class ShivEnv(gym.Env):
+    """Base class of the domain environments (see module docstring)."""
+
+    control_type: ClassVar[ControlType] = "continuous"
+
+    def expert_action(self) -> Any:
+        """The supervisor's control at the current state: one query to the oracle."""
+        raise NotImplementedError
+
+    def demo_action(self) -> Any:
+        """The demonstrator's control at the current state, used to build D0."""
+        return self.expert_action()
+
+    def get_state(self) -> Any:
+        """A picklable snapshot from which :meth:`set_state` restores the simulation."""
+        raise NotImplementedError
+
+    def set_state(self, state: Any) -> None:
+        """Restore a snapshot taken with :meth:`get_state`."""
+        raise NotImplementedError
+
+    def episode_cost(self) -> float:
+        """The task cost of the episode so far (paper Sec. VI-A: crashes, distance, ...)."""
+        raise NotImplementedError
+
+    def save_rollout_pictures(self, states: Sequence[Any], out_dir: Path) -> list[Path]:
+        """Draw PNGs of a roll-out given its snapshots; returns the files written."""
+        return []
+
+    @property
+    def feature_dim(self) -> int:
+        """Length of the feature vector (the observation)."""
+        return int(np.prod(self.observation_space.shape))
