@@ -1,0 +1,4 @@
+# DAgger (Ross et al.): ask the supervisor about every visited state.
+defaults:
+  - /schema/method/dagger@_here_
+  - _self_

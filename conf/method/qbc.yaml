@@ -1,0 +1,4 @@
+# Query by committee: three bagged policies, risky where they disagree (paper Fig. 2b).
+defaults:
+  - /schema/method/qbc@_here_
+  - _self_

@@ -1,0 +1,1 @@
+# No sweep: a single run (or whatever -m overrides say).

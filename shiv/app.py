@@ -1,0 +1,34 @@
+"""``shiv-run``: the thin Hydra front end. Composes the config, validates it, calls :func:`run`."""
+
+from __future__ import annotations
+
+import sys
+
+import hydra
+from omegaconf import DictConfig
+
+from shiv.config import ConfigError, register_configs, validate
+
+register_configs()
+
+
+@hydra.main(config_path="pkg://shiv.conf", config_name="config", version_base="1.3")
+def _hydra_main(cfg: DictConfig) -> float:
+    try:
+        validate(cfg)
+    except ConfigError as err:
+        print(f"shiv-run: invalid config: {err}", file=sys.stderr)
+        sys.exit(2)
+    from shiv.run import run
+
+    results = run(cfg)
+    return float(results["cost"].iloc[-1])
+
+
+def main() -> None:
+    """Console-script entry point."""
+    _hydra_main()
+
+
+if __name__ == "__main__":
+    main()

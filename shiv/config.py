@@ -1,0 +1,209 @@
+"""Structured-config schemas behind the YAML in ``conf/``.
+
+Every config group has a dataclass schema registered in Hydra's ConfigStore under
+``schema/<group>/<option>``; each YAML option pulls its schema in through its defaults list,
+so a mistyped key or a wrong type fails when the config is composed. Value ranges (a
+positive bandwidth, nu in (0, 1], at least one iteration, a classifier policy for the
+confidence selector) are checked by :func:`validate`, which the CLI calls before any work is
+done, so a bad value never leaves a half-written run behind.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, SI, DictConfig, OmegaConf
+
+
+class ConfigError(ValueError):
+    """A config value outside what is allowed; the message names key, value and range."""
+
+
+def _require(ok: bool, key: str, value: Any, allowed: str) -> None:
+    if not ok:
+        raise ConfigError(f"{key}={value!r} is not allowed: {allowed}")
+
+
+@dataclass
+class ScaleSizes:
+    """The sizes a scale sets: iterations, roll-out horizon and the demonstrations of D0."""
+
+    iterations: int = MISSING
+    horizon: int = MISSING
+    demo_episodes: int = MISSING
+    demo_horizon: int = MISSING
+
+
+@dataclass
+class DomainConfig(ScaleSizes):
+    """A task: its environment and its paper parameters (paper Sec. VI-A).
+
+    The top-level fields are the paper scale; ``quick`` shrinks them so a run takes seconds.
+    ``sigma``, ``sigma_r`` and ``eps`` are the domain's SHIV defaults, read by the method
+    configs through interpolation so ``method=shiv`` picks up each domain's bandwidths.
+    """
+
+    name: str = MISSING
+    env: dict[str, Any] = MISSING
+    sigma: float = MISSING
+    sigma_r: float = MISSING
+    eps: float | None = None
+    stop_cost: float | None = None
+    supervisor_episodes: int = 1
+    quick: ScaleSizes = field(default_factory=ScaleSizes)
+
+
+@dataclass
+class PolicyConfig:
+    """A scikit-learn estimator built with ``hydra.utils.instantiate(estimator)``."""
+
+    name: str = MISSING
+    kind: str = MISSING
+    estimator: dict[str, Any] = MISSING
+
+
+@dataclass
+class MethodConfig:
+    """A query selector (paper Sec. IV, VI-B); ``_target_`` names its class."""
+
+    _target_: str = MISSING
+    name: str = MISSING
+
+
+@dataclass
+class DAggerConfig(MethodConfig):
+    _target_: str = "shiv.selectors.AskAlways"
+    name: str = "dagger"
+
+
+@dataclass
+class SHIVConfig(MethodConfig):
+    _target_: str = "shiv.selectors.SHIV"
+    name: str = "shiv"
+    sigma: float = SI("${domain.sigma}")
+    sigma_r: float = SI("${domain.sigma_r}")
+    nu: float = 0.1
+    nu_r: float = 1e-3
+    eps: float | None = SI("${domain.eps}")
+
+
+@dataclass
+class NoveltyConfig(MethodConfig):
+    _target_: str = "shiv.selectors.NoveltyOCSVM"
+    name: str = "novelty"
+    sigma: float = SI("${domain.sigma}")
+    nu: float = 0.1
+
+
+@dataclass
+class MMDConfig(MethodConfig):
+    _target_: str = "shiv.selectors.MMD"
+    name: str = "mmd"
+    sigma: float = SI("${domain.sigma}")
+    quantile: float = 0.1
+
+
+@dataclass
+class ConfidenceConfig(MethodConfig):
+    _target_: str = "shiv.selectors.Confidence"
+    name: str = "confidence"
+
+
+@dataclass
+class QBCConfig(MethodConfig):
+    _target_: str = "shiv.selectors.QueryByCommittee"
+    name: str = "qbc"
+    n_members: int = 3
+    subsample: float = 0.8
+
+
+@dataclass
+class ScaleConfig(ScaleSizes):
+    """``paper`` or ``quick``: where the top-level sizes come from."""
+
+    name: str = MISSING
+
+
+@dataclass
+class RunConfig:
+    """The top-level config of ``shiv-run``."""
+
+    domain: DomainConfig = MISSING
+    policy: PolicyConfig = MISSING
+    method: Any = MISSING
+    scale: ScaleConfig = MISSING
+    sweep: Any = None
+    seed: int = 0
+    iterations: int = SI("${scale.iterations}")
+    horizon: int = SI("${scale.horizon}")
+    demo_episodes: int = SI("${scale.demo_episodes}")
+    demo_horizon: int = SI("${scale.demo_horizon}")
+    progress: bool = True
+    pictures: bool = True
+    output_dir: str = SI("${hydra:runtime.output_dir}")
+
+
+METHOD_SCHEMAS: dict[str, type[MethodConfig]] = {
+    "dagger": DAggerConfig,
+    "shiv": SHIVConfig,
+    "novelty": NoveltyConfig,
+    "mmd": MMDConfig,
+    "confidence": ConfidenceConfig,
+    "qbc": QBCConfig,
+}
+
+
+def register_configs() -> None:
+    """Store every schema in Hydra's ConfigStore (called before ``hydra.main`` composes)."""
+    cs = ConfigStore.instance()
+    cs.store(name="run_schema", node=RunConfig)
+    cs.store(group="schema/domain", name="domain", node=DomainConfig)
+    cs.store(group="schema/policy", name="policy", node=PolicyConfig)
+    cs.store(group="schema/scale", name="scale", node=ScaleConfig)
+    for name, schema in METHOD_SCHEMAS.items():
+        cs.store(group="schema/method", name=name, node=schema)
+
+
+def _validate_sizes(prefix: str, sizes: Any) -> None:
+    for key in ("iterations", "horizon", "demo_episodes", "demo_horizon"):
+        value = sizes[key]
+        _require(isinstance(value, int) and value >= 1, f"{prefix}{key}", value, "an integer >= 1")
+
+
+def validate(cfg: DictConfig) -> None:
+    """Check value ranges the schemas' types cannot express; raise :class:`ConfigError`.
+
+    Resolves every interpolation, so it also reports a method key that points at a domain
+    value the domain does not define.
+    """
+    _validate_sizes("", cfg)
+    _require(cfg.seed >= 0, "seed", cfg.seed, "an integer >= 0")
+    method = cfg.method
+    for key in ("sigma", "sigma_r"):
+        if key in method:
+            _require(method[key] > 0, f"method.{key}", method[key], "a bandwidth > 0")
+    for key in ("nu", "nu_r", "quantile", "subsample"):
+        if key in method:
+            _require(0 < method[key] <= 1, f"method.{key}", method[key], "a value in (0, 1]")
+    if method.get("eps") is not None:
+        _require(method.eps >= 0, "method.eps", method.eps, "null (the default) or >= 0")
+    if "n_members" in method:
+        _require(method.n_members >= 2, "method.n_members", method.n_members, "an integer >= 2")
+    _require(
+        cfg.policy.kind in ("classifier", "regressor"),
+        "policy.kind",
+        cfg.policy.kind,
+        "'classifier' or 'regressor'",
+    )
+    if method.name == "confidence":
+        _require(
+            cfg.policy.kind == "classifier",
+            "method",
+            "confidence",
+            f"the confidence selector needs a classifier policy, but policy={cfg.policy.name} "
+            "is a regressor (choose method=dagger, shiv, novelty, mmd or qbc)",
+        )
+    for group in ("domain", "policy", "method", "scale"):
+        OmegaConf.to_container(cfg[group], resolve=True, throw_on_missing=True)

@@ -1,0 +1,54 @@
+"""Roll a controller out in a domain and keep what the learner needs (paper Sec. V-B)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from shiv.domains.base import ShivEnv
+
+
+@dataclass
+class Trajectory:
+    """The states a roll-out visited, as features and as restorable snapshots."""
+
+    features: np.ndarray
+    snapshots: list[Any] = field(repr=False)
+    controls: list[Any] = field(repr=False)
+    cost: float
+
+    def __len__(self) -> int:
+        return len(self.snapshots)
+
+
+def rollout(
+    env: ShivEnv, act: Callable[[np.ndarray], Any], horizon: int, seed: int
+) -> Trajectory:
+    """Run ``act`` (features -> control) for up to ``horizon`` steps from ``reset(seed)``.
+
+    Records the features and a snapshot of every state *before* its control is applied, so
+    each recorded state can be restored and labelled by the supervisor afterwards.
+    """
+    obs, _ = env.reset(seed=seed)
+    features, snapshots, controls = [], [], []
+    for _ in range(horizon):
+        snapshots.append(env.get_state())
+        features.append(np.asarray(obs, dtype=np.float64))
+        control = act(obs)
+        controls.append(control)
+        obs, _, terminated, truncated, _ = env.step(control)
+        if terminated or truncated:
+            break
+    return Trajectory(np.stack(features), snapshots, controls, float(env.episode_cost()))
+
+
+def policy_controller(policy: Any) -> Callable[[np.ndarray], Any]:
+    """Wrap a fitted scikit-learn estimator as a controller of one state at a time."""
+
+    def act(obs: np.ndarray) -> Any:
+        return policy.predict(np.asarray(obs, dtype=np.float64)[None, :])[0]
+
+    return act

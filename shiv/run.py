@@ -1,0 +1,146 @@
+"""``run(cfg) -> results``: one experiment, callable from Hydra, tests or other code.
+
+Builds the domain for trial ``seed``, collects D0 from the demonstrator, measures the
+supervisor's own cost, runs the online learner and writes ``results.csv`` (one row per
+iteration) plus a PNG of cost against states labelled and the domain's roll-out pictures.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from shiv.domains.base import ShivEnv
+from shiv.learner import OnlineLearner
+from shiv.results import RESULTS_FILE, plot_run, write_csv_atomic
+from shiv.rollout import rollout
+from shiv.seeding import derive_seed
+from shiv.supervisor import stack_controls
+
+log = logging.getLogger(__name__)
+
+#: Config keys that are run bookkeeping rather than parameters of the experiment.
+_NOT_PARAMETERS = ("output_dir", "progress", "pictures", "sweep", "domain.quick", "scale.")
+
+
+def build_env(cfg: DictConfig) -> ShivEnv:
+    """The domain's environment for trial ``cfg.seed``."""
+    return instantiate(cfg.domain.env, trial_seed=int(cfg.seed), _convert_="all")
+
+
+def build_selector(cfg: DictConfig) -> Any:
+    """The query selector of ``cfg.method``; kernel selectors get one engine for the run."""
+    params = OmegaConf.to_container(cfg.method, resolve=True)
+    params.pop("name")
+    selector = instantiate(params)
+    if "engine" in selector.get_params():
+        from shiv.kernels import KernelEngine
+
+        selector.set_params(engine=KernelEngine())
+    if "random_state" in selector.get_params():
+        selector.set_params(random_state=derive_seed(int(cfg.seed), "selector"))
+    return selector
+
+
+def collect_demonstrations(env: ShivEnv, episodes: int, horizon: int, seed: int):
+    """D0: ``episodes`` demonstrations of up to ``horizon`` steps by the demonstrator."""
+    X, U = [], []
+    for e in range(episodes):
+        demo = rollout(env, lambda _obs: env.demo_action(), horizon, derive_seed(seed, "demo", e))
+        X.append(demo.features)
+        U.extend(demo.controls)
+    return np.vstack(X), stack_controls(U)
+
+
+def supervisor_cost(env: ShivEnv, episodes: int, horizon: int, seed: int) -> float:
+    """C_sup: the supervisor's mean cost when it drives the roll-outs itself."""
+    costs = [
+        rollout(env, lambda _obs: env.expert_action(), horizon, derive_seed(seed, "rollout", e)).cost
+        for e in range(episodes)
+    ]
+    return float(np.mean(costs))
+
+
+def parameter_columns(cfg: DictConfig) -> dict[str, Any]:
+    """Every scalar config value as a dotted column, so any swept value is in the CSV."""
+    flat: dict[str, Any] = {}
+
+    def walk(node: Any, prefix: str) -> None:
+        for key, value in node.items():
+            name = f"{prefix}{key}"
+            if any(name == skip or name.startswith(skip) for skip in _NOT_PARAMETERS):
+                continue
+            if isinstance(value, dict):
+                walk(value, f"{name}.")
+            elif isinstance(value, list):
+                flat[name] = str(value)
+            else:
+                flat[name] = value
+
+    container = OmegaConf.to_container(
+        OmegaConf.masked_copy(cfg, [k for k in cfg if k != "output_dir"]), resolve=True
+    )
+    walk(container, "")
+    return flat
+
+
+def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
+    """Run one experiment described by ``cfg``; return (and save) its per-iteration results."""
+    out = Path(output_dir if output_dir is not None else cfg.output_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    seed = int(cfg.seed)
+    started = time.perf_counter()
+    env = build_env(cfg)
+    X0, U0 = collect_demonstrations(env, cfg.demo_episodes, cfg.demo_horizon, seed)
+    c_sup = supervisor_cost(env, cfg.domain.supervisor_episodes, cfg.horizon, seed)
+    estimator = instantiate(cfg.policy.estimator, _convert_="all")
+    learner = OnlineLearner(
+        env,
+        estimator,
+        build_selector(cfg),
+        iterations=int(cfg.iterations),
+        horizon=int(cfg.horizon),
+        seed=seed,
+        stop_cost=cfg.domain.stop_cost,
+        progress=bool(cfg.progress),
+        description=f"{cfg.domain.name}/{cfg.method.name} seed {seed}",
+    )
+    history = learner.learn(X0, U0)
+    log.info("run finished in %.1f s", time.perf_counter() - started)
+
+    params = parameter_columns(cfg)
+    rows = [
+        {
+            "domain": cfg.domain.name,
+            "method": cfg.method.name,
+            "policy": cfg.policy.name,
+            "seed": seed,
+            "scale": cfg.scale.name,
+            "iteration": h.iteration,
+            "states_labeled": h.states_labeled,
+            "d0_size": len(X0),
+            "n_train": h.n_train,
+            "cost": h.cost,
+            "supervisor_cost": c_sup,
+            "train_error": h.train_error,
+            "query_rate": h.query_rate,
+            "feature_dim": env.feature_dim,
+            "wall_time_s": h.wall_time_s,
+            **params,
+        }
+        for h in history
+    ]
+    results = pd.DataFrame(rows)
+    if cfg.pictures:
+        env.save_rollout_pictures(history[-1].trajectory.snapshots, out)
+    env.close()
+    csv_path = write_csv_atomic(results, out / RESULTS_FILE)
+    plot_run(csv_path, out / "cost_vs_labels.png")
+    return results
