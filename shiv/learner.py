@@ -78,7 +78,10 @@ class OnlineLearner:
             labeled_before = supervisor.queries
             policy = fit_policy(self.estimator, X, U)
             trajectory = rollout(
-                self.env, policy_controller(policy), self.horizon, derive_seed(self.seed, "rollout", k)
+                self.env,
+                policy_controller(policy),
+                self.horizon,
+                derive_seed(self.seed, "rollout", k),
             )
             train_error = float(np.mean(surrogate_loss(policy, X, U)))
             done = k == self.iterations or (

@@ -24,9 +24,7 @@ class Trajectory:
         return len(self.snapshots)
 
 
-def rollout(
-    env: ShivEnv, act: Callable[[np.ndarray], Any], horizon: int, seed: int
-) -> Trajectory:
+def rollout(env: ShivEnv, act: Callable[[np.ndarray], Any], horizon: int, seed: int) -> Trajectory:
     """Run ``act`` (features -> control) for up to ``horizon`` steps from ``reset(seed)``.
 
     Records the features and a snapshot of every state *before* its control is applied, so

@@ -62,7 +62,9 @@ def collect_demonstrations(env: ShivEnv, episodes: int, horizon: int, seed: int)
 def supervisor_cost(env: ShivEnv, episodes: int, horizon: int, seed: int) -> float:
     """C_sup: the supervisor's mean cost when it drives the roll-outs itself."""
     costs = [
-        rollout(env, lambda _obs: env.expert_action(), horizon, derive_seed(seed, "rollout", e)).cost
+        rollout(
+            env, lambda _obs: env.expert_action(), horizon, derive_seed(seed, "rollout", e)
+        ).cost
         for e in range(episodes)
     ]
     return float(np.mean(costs))

@@ -1,0 +1,22 @@
+# @package _global_
+# Fig. 5: needle insertion, 40 start poses x {DAgger, SHIV}, 20 iterations (paper Sec. VI-A.3).
+#   shiv-run -m sweep=fig5_needle            (add hydra/launcher=joblib to use every core)
+# When the sweep ends, fig5_needle.{csv,png} and fig5_needle_reduction.csv are written to the
+# sweep directory (or re-drawn any time: shiv-aggregate fig5_needle <sweep dir>).
+defaults:
+  - override /domain: needle
+
+progress: false
+
+hydra:
+  sweep:
+    dir: outputs/sweeps/fig5_needle/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${method.name}/seed${seed}
+  sweeper:
+    params:
+      method: dagger,shiv
+      seed: range(0,40)
+  callbacks:
+    aggregate:
+      _target_: shiv.experiments.callbacks.AggregateArtifact
+      artifact: fig5_needle

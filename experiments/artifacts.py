@@ -1,0 +1,31 @@
+"""The paper's artifacts by name, each an aggregation of saved sweep results."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import partial
+from pathlib import Path
+
+import pandas as pd
+from shiv.experiments.learning_curve import make_learning_curve
+
+Aggregator = Callable[[Path, Path], pd.DataFrame]
+
+ARTIFACTS: dict[str, Aggregator] = {
+    "fig3_driving": partial(
+        make_learning_curve, artifact="fig3_driving", title="Fig. 3: driving (HOG features)"
+    ),
+    "fig4_grasping": partial(
+        make_learning_curve, artifact="fig4_grasping", title="Fig. 4: grasping in clutter"
+    ),
+    "fig5_needle": partial(
+        make_learning_curve, artifact="fig5_needle", title="Fig. 5: needle insertion"
+    ),
+}
+
+
+def aggregate(artifact: str, results_dir: str | Path, out_dir: str | Path) -> pd.DataFrame:
+    """Build ``artifact`` from the runs below ``results_dir`` into ``out_dir``."""
+    if artifact not in ARTIFACTS:
+        raise KeyError(f"unknown artifact {artifact!r}; choose one of {sorted(ARTIFACTS)}")
+    return ARTIFACTS[artifact](Path(results_dir), Path(out_dir))

@@ -1,0 +1,123 @@
+"""Every config option composes, per-domain defaults apply, bad values fail at compose time."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hydra.errors import ConfigCompositionException
+from omegaconf.errors import ConfigKeyError, ValidationError
+
+from shiv.config import ConfigError, validate
+
+CONF = Path(__file__).resolve().parents[1] / "conf"
+
+
+def options(group: str) -> list[str]:
+    return sorted(p.stem for p in (CONF / group).glob("*.yaml"))
+
+
+def test_groups_have_the_documented_options():
+    assert options("domain") == ["driving", "grasping", "needle"]
+    assert options("policy") == ["kernel_ridge", "linear_svm"]
+    assert options("method") == ["confidence", "dagger", "mmd", "novelty", "qbc", "shiv"]
+    assert options("scale") == ["paper", "quick"]
+    assert "none" in options("sweep")
+
+
+@pytest.mark.parametrize("domain", options("domain"))
+@pytest.mark.parametrize("method", options("method"))
+@pytest.mark.parametrize("scale", options("scale"))
+def test_every_domain_method_scale_composes(compose_cfg, domain, method, scale):
+    cfg = compose_cfg([f"domain={domain}", f"method={method}", f"scale={scale}"])
+    if method == "confidence" and cfg.policy.kind == "regressor":
+        with pytest.raises(ConfigError, match="classifier"):
+            validate(cfg)
+    else:
+        validate(cfg)
+        assert cfg.method.name == method
+        assert cfg.iterations >= 1
+
+
+@pytest.mark.parametrize("policy", options("policy"))
+def test_every_policy_composes(compose_cfg, policy):
+    cfg = compose_cfg([f"policy={policy}", "method=dagger"])
+    validate(cfg)
+    assert cfg.policy.name == policy
+
+
+@pytest.mark.parametrize("sweep", options("sweep"))
+def test_every_sweep_composes(compose_cfg, sweep):
+    cfg = compose_cfg([f"sweep={sweep}"], hydra_cfg=True)
+    validate(cfg)
+    if sweep != "none":
+        assert cfg.hydra.sweeper.params, f"sweep={sweep} sweeps nothing"
+
+
+def test_needle_shiv_uses_the_paper_parameters(compose_cfg):
+    cfg = compose_cfg(["domain=needle", "method=shiv"])
+    assert (cfg.method.sigma, cfg.method.sigma_r, cfg.method.nu, cfg.method.nu_r) == (
+        2.0,
+        1.0,
+        0.1,
+        1e-3,
+    )
+    assert cfg.policy.name == "kernel_ridge"
+    assert cfg.iterations == 20
+    assert cfg.demo_episodes * cfg.demo_horizon == 240
+
+
+def test_domain_chooses_its_policy_but_the_command_line_wins(compose_cfg):
+    assert compose_cfg(["domain=driving"]).policy.name == "linear_svm"
+    assert compose_cfg(["domain=grasping"]).policy.name == "kernel_ridge"
+    assert compose_cfg(["domain=driving", "policy=kernel_ridge"]).policy.name == "kernel_ridge"
+
+
+def test_quick_scale_shrinks_and_explicit_values_win(compose_cfg):
+    paper = compose_cfg(["domain=needle"])
+    quick = compose_cfg(["domain=needle", "scale=quick"])
+    assert quick.iterations < paper.iterations and quick.horizon < paper.horizon
+    assert compose_cfg(["domain=needle", "scale=quick", "iterations=5"]).iterations == 5
+
+
+def test_method_override_replaces_domain_default(compose_cfg):
+    cfg = compose_cfg(["domain=driving", "method=shiv", "method.sigma=50"])
+    assert cfg.method.sigma == 50 and cfg.method.sigma_r == 200
+
+
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [
+        ("method.sigma=-1", "method.sigma"),
+        ("method.sigma_r=0", "method.sigma_r"),
+        ("method.nu=1.5", "method.nu"),
+        ("method.nu=0", "method.nu"),
+        ("method.nu_r=2", "method.nu_r"),
+        ("iterations=0", "iterations"),
+        ("horizon=-3", "horizon"),
+    ],
+)
+def test_out_of_range_values_name_key_and_range(compose_cfg, override, key):
+    cfg = compose_cfg(["domain=needle", "method=shiv", override])
+    with pytest.raises(ConfigError) as err:
+        validate(cfg)
+    assert str(err.value).startswith(f"{key}=")
+    assert "allowed" in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "override", ["seed=abc", "iterations=many", "method.sigma=wide", "domain=nope"]
+)
+def test_wrong_types_and_unknown_options_fail_to_compose(compose_cfg, override):
+    with pytest.raises((ConfigCompositionException, ValidationError)):
+        compose_cfg(["method=shiv", override])
+
+
+def test_unknown_keys_fail_to_compose(compose_cfg):
+    with pytest.raises((ConfigCompositionException, ConfigKeyError, ValidationError)):
+        compose_cfg(["method=shiv", "method.sigmaa=3"])
+
+
+def test_dagger_has_no_bandwidth(compose_cfg):
+    with pytest.raises((ConfigCompositionException, ConfigKeyError, ValidationError)):
+        compose_cfg(["method=dagger", "method.sigma=3"])

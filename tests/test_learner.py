@@ -1,0 +1,94 @@
+"""The learner loop on a tiny domain: counting, aggregation, early stop, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sklearn.kernel_ridge import KernelRidge
+from toy_domain import PointReachEnv
+
+from shiv.learner import OnlineLearner
+from shiv.rollout import rollout
+from shiv.run import collect_demonstrations, supervisor_cost
+
+
+class FlagEvery:
+    """A selector that flags every ``step``-th state (and records what it was fitted on)."""
+
+    def __init__(self, step: int) -> None:
+        self.step = step
+
+    def fit(self, X, U, policy):
+        self.n_fit_ = len(X)
+        return self
+
+    def is_risky(self, X):
+        risky = np.zeros(len(X), dtype=bool)
+        risky[:: self.step] = True
+        return risky
+
+
+def learn(selector, iterations=3, horizon=20, seed=0, stop_cost=None):
+    env = PointReachEnv(trial_seed=seed)
+    X0, U0 = collect_demonstrations(env, 2, 15, seed)
+    learner = OnlineLearner(
+        env,
+        KernelRidge(kernel="rbf"),
+        selector,
+        iterations=iterations,
+        horizon=horizon,
+        seed=seed,
+        stop_cost=stop_cost,
+        progress=False,
+    )
+    return learner.learn(X0, U0), len(X0)
+
+
+def test_dagger_labels_every_visited_state():
+    history, d0 = learn(FlagEvery(1), iterations=3, horizon=20)
+    assert [h.iteration for h in history] == [0, 1, 2, 3]
+    assert [h.states_labeled for h in history] == [0, 20, 40, 60]
+    assert [h.n_train for h in history] == [d0, d0 + 20, d0 + 40, d0 + 60]
+    assert all(h.query_rate == 1.0 for h in history[:-1])
+    assert np.isnan(history[-1].query_rate)
+
+
+def test_selective_queries_only_label_risky_states():
+    selector = FlagEvery(4)
+    history, d0 = learn(selector, iterations=2, horizon=20)
+    assert [h.states_labeled for h in history] == [0, 5, 10]
+    assert history[0].query_rate == pytest.approx(0.25)
+    assert selector.n_fit_ == d0 + 5
+
+
+def test_stop_cost_ends_learning_early():
+    history, _ = learn(FlagEvery(1), iterations=10, stop_cost=1e9)
+    assert len(history) == 1
+
+
+def test_same_seed_same_history():
+    a, _ = learn(FlagEvery(2), seed=3)
+    b, _ = learn(FlagEvery(2), seed=3)
+    assert [h.cost for h in a] == [h.cost for h in b]
+    assert [h.train_error for h in a] == [h.train_error for h in b]
+
+
+def test_iteration_zero_is_the_same_for_every_method():
+    always, _ = learn(FlagEvery(1), seed=5)
+    rarely, _ = learn(FlagEvery(7), seed=5)
+    assert always[0].cost == rarely[0].cost
+
+
+def test_rollout_records_states_before_their_controls():
+    env = PointReachEnv()
+    traj = rollout(env, lambda obs: np.array([1.0, 0.0]), horizon=5, seed=0)
+    assert len(traj) == 5 and traj.features.shape == (5, 2)
+    env.set_state(traj.snapshots[2])
+    np.testing.assert_allclose(env.get_state(), traj.features[2])
+    np.testing.assert_allclose(traj.features[3] - traj.features[2], [0.1, 0.0])
+
+
+def test_supervisor_beats_a_still_policy():
+    env = PointReachEnv()
+    still = rollout(env, lambda obs: np.zeros(2), 40, seed=0).cost
+    assert supervisor_cost(env, episodes=2, horizon=40, seed=0) < 0.2 * still
