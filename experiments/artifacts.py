@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pandas as pd
 from shiv.experiments.learning_curve import make_learning_curve
+from shiv.experiments.query_selection_figure import make_query_selection
+from shiv.experiments.sigma_table import make_sigma_table
 
 Aggregator = Callable[[Path, Path], pd.DataFrame]
 
@@ -21,6 +23,8 @@ ARTIFACTS: dict[str, Aggregator] = {
     "fig5_needle": partial(
         make_learning_curve, artifact="fig5_needle", title="Fig. 5: needle insertion"
     ),
+    "fig6_query_selection": make_query_selection,
+    "table1_sigma_sensitivity": make_sigma_table,
 }
 
 

@@ -19,6 +19,11 @@ def _hydra_main(cfg: DictConfig) -> float:
     except ConfigError as err:
         print(f"shiv-run: invalid config: {err}", file=sys.stderr)
         sys.exit(2)
+    if cfg.experiment == "query_selection":
+        from shiv.query_selection import run_query_selection
+
+        run_query_selection(cfg)
+        return float("nan")
     from shiv.run import run
 
     results = run(cfg)

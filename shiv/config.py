@@ -127,6 +127,18 @@ class ScaleConfig(ScaleSizes):
 
 
 @dataclass
+class QuerySelectionConfig:
+    """The selectors the query-selection experiment (paper Fig. 6) compares."""
+
+    methods: list[str] = field(
+        default_factory=lambda: ["confidence", "mmd", "qbc", "novelty", "shiv"]
+    )
+
+
+EXPERIMENTS = ("learn", "query_selection")
+
+
+@dataclass
 class RunConfig:
     """The top-level config of ``shiv-run``."""
 
@@ -135,6 +147,8 @@ class RunConfig:
     method: Any = MISSING
     scale: ScaleConfig = MISSING
     sweep: Any = None
+    experiment: str = "learn"
+    query_selection: QuerySelectionConfig = field(default_factory=QuerySelectionConfig)
     seed: int = 0
     iterations: int = SI("${scale.iterations}")
     horizon: int = SI("${scale.horizon}")
@@ -179,6 +193,14 @@ def validate(cfg: DictConfig) -> None:
     value the domain does not define.
     """
     _validate_sizes("", cfg)
+    _require(cfg.experiment in EXPERIMENTS, "experiment", cfg.experiment, f"one of {EXPERIMENTS}")
+    for name in cfg.query_selection.methods:
+        _require(
+            name in METHOD_SCHEMAS,
+            "query_selection.methods",
+            name,
+            f"selector names from {sorted(METHOD_SCHEMAS)}",
+        )
     _require(cfg.seed >= 0, "seed", cfg.seed, "an integer >= 0")
     method = cfg.method
     for key in ("sigma", "sigma_r"):
@@ -197,7 +219,10 @@ def validate(cfg: DictConfig) -> None:
         cfg.policy.kind,
         "'classifier' or 'regressor'",
     )
-    if method.name == "confidence":
+    uses_confidence = method.name == "confidence" or (
+        cfg.experiment == "query_selection" and "confidence" in cfg.query_selection.methods
+    )
+    if uses_confidence:
         _require(
             cfg.policy.kind == "classifier",
             "method",

@@ -1,0 +1,108 @@
+"""The query-selection comparison of paper Sec. VI-B.1 (Fig. 6), as one run per trial.
+
+Every selector is fitted on D0 with the policy trained on D0; that policy is rolled out once;
+the supervisor labels every state of the roll-out (for the measure only: these labels are not
+queries of any learner). A state is *truly risky* where the policy's control differs from the
+supervisor's (0-1 loss; for continuous controls, where the L2 error exceeds the median
+training error). Per selector we report the share of truly risky states it calls safe (the
+paper's metric) and the share of all states it flags (a selector that flags everything misses
+nothing, so the two belong together).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+from sklearn.base import is_classifier
+
+from shiv.config import METHOD_SCHEMAS
+from shiv.policies import fit_policy
+from shiv.results import RESULTS_FILE, write_csv_atomic
+from shiv.rollout import policy_controller, rollout
+from shiv.run import build_env, collect_demonstrations, parameter_columns
+from shiv.seeding import derive_seed
+from shiv.supervisor import Supervisor, stack_controls
+
+
+def selector_from_schema(cfg: DictConfig, name: str, engine: Any) -> Any:
+    """Selector ``name`` with its schema defaults, bandwidths taken from ``cfg.domain``."""
+    context = OmegaConf.create({"domain": OmegaConf.to_container(cfg.domain, resolve=True)})
+    context.method = OmegaConf.structured(METHOD_SCHEMAS[name])
+    params = OmegaConf.to_container(context.method, resolve=True)
+    params.pop("name")
+    selector = instantiate(params)
+    if "engine" in selector.get_params():
+        selector.set_params(engine=engine)
+    if "random_state" in selector.get_params():
+        selector.set_params(random_state=derive_seed(int(cfg.seed), "selector"))
+    return selector
+
+
+def truly_risky(
+    policy: Any, predicted: np.ndarray, supervised: np.ndarray, eps: float
+) -> np.ndarray:
+    """States where the policy's control is wrong by the surrogate loss (paper Eq. 4)."""
+    if is_classifier(policy):
+        return predicted != supervised
+    errors = np.linalg.norm(
+        predicted.reshape(len(predicted), -1) - supervised.reshape(len(predicted), -1), axis=1
+    )
+    return errors > eps
+
+
+def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
+    """Fig. 6 for trial ``cfg.seed``: one row per selector in ``cfg.query_selection.methods``."""
+    from shiv.kernels import KernelEngine
+
+    out = Path(output_dir if output_dir is not None else cfg.output_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    seed = int(cfg.seed)
+    env = build_env(cfg)
+    X0, U0 = collect_demonstrations(env, cfg.demo_episodes, cfg.demo_horizon, seed)
+    policy = fit_policy(instantiate(cfg.policy.estimator, _convert_="all"), X0, U0)
+    trajectory = rollout(
+        env, policy_controller(policy), cfg.horizon, derive_seed(seed, "rollout", 0)
+    )
+    supervised = stack_controls(Supervisor(env).label(trajectory.snapshots))
+    predicted = np.asarray(policy.predict(trajectory.features))
+    if is_classifier(policy):
+        eps = 0.0
+    else:
+        train_pred = np.asarray(policy.predict(X0)).reshape(len(X0), -1)
+        eps = float(np.median(np.linalg.norm(train_pred - U0.reshape(len(X0), -1), axis=1)))
+    risky_truth = truly_risky(policy, predicted, supervised, eps)
+    engine = KernelEngine()
+    params = parameter_columns(cfg)
+    rows = []
+    for name in cfg.query_selection.methods:
+        selector = selector_from_schema(cfg, name, engine).fit(X0, U0, policy)
+        flagged = np.asarray(selector.is_risky(trajectory.features), dtype=bool)
+        n_risky = int(risky_truth.sum())
+        missed = int((risky_truth & ~flagged).sum())
+        rows.append(
+            {
+                "domain": cfg.domain.name,
+                "policy": cfg.policy.name,
+                "seed": seed,
+                "scale": cfg.scale.name,
+                "selector": name,
+                "n_states": len(trajectory),
+                "n_truly_risky": n_risky,
+                "n_flagged": int(flagged.sum()),
+                "miss_rate": 100.0 * missed / n_risky if n_risky else float("nan"),
+                "query_rate": 100.0 * float(flagged.mean()),
+                "d0_size": len(X0),
+                "rollout_cost": trajectory.cost,
+                "feature_dim": env.feature_dim,
+                **params,
+            }
+        )
+    env.close()
+    results = pd.DataFrame(rows)
+    write_csv_atomic(results, out / RESULTS_FILE)
+    return results
