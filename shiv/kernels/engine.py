@@ -1,0 +1,344 @@
+"""One cache of squared distances behind every kernel computation of a run (SPEC "Speed").
+
+Each online iteration of SHIV (paper Sec. V) appends the risky roll-out states to D and
+refits the one-class SVMs of Eq. 4-5. At paper scale (HOG features, d ~ 27,000; D grows
+from ~1,200 to ~5,500 states; ~700 states scored per iteration) the cost is dominated by
+the inner products of the feature vectors, not by the SVM solver. The squared distances
+between standardised rows do not depend on the bandwidth, so one matrix serves every
+sigma, both SHIV sets (D_s and D_r are index subsets of D), the novelty OCSVM and MMD;
+and because D only ever grows by rows the engine has already scored, each iteration costs
+only the new rows.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import warnings
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from shiv.kernels.standardise import fit_standardisation, standardise
+
+_ALLOWED_DTYPES = (np.dtype(np.float64), np.dtype(np.float32))
+_PREFIX_CHECK_CHUNK = 512
+
+
+class KernelEngineReset(UserWarning):
+    """The engine was fitted on data that does not extend what it holds and started over."""
+
+
+@dataclass
+class _QueryBatch:
+    """Squared distances of one scored batch to the first ``sqdist.shape[1]`` held rows."""
+
+    row_digests: list[bytes]
+    sqdist: np.ndarray
+
+
+def _row_digest(row: np.ndarray) -> bytes:
+    return hashlib.blake2b(row.tobytes(), digest_size=16).digest()
+
+
+def _batch_digest(Z: np.ndarray) -> bytes:
+    header = f"{Z.shape}{Z.dtype.str}".encode()
+    return hashlib.blake2b(header + Z.tobytes(), digest_size=16).digest()
+
+
+def _squared_norms(Z: np.ndarray) -> np.ndarray:
+    return np.einsum("ij,ij->i", Z, Z)
+
+
+def _cross_sqdist(A: np.ndarray, sq_a: np.ndarray, B: np.ndarray, sq_b: np.ndarray) -> np.ndarray:
+    """``||a_i - b_j||^2`` via one BLAS product, clipped at 0 against cancellation."""
+    D = A @ B.T
+    D *= -2.0
+    D += sq_a[:, None]
+    D += sq_b[None, :]
+    np.maximum(D, 0.0, out=D)
+    return D
+
+
+def _self_sqdist(A: np.ndarray, sq_a: np.ndarray) -> np.ndarray:
+    """Squared distances within ``A``: exactly symmetric with an exactly zero diagonal."""
+    D = _cross_sqdist(A, sq_a, A, sq_a)
+    D += D.T
+    D *= 0.5
+    np.fill_diagonal(D, 0.0)
+    return D
+
+
+def rbf_from_sqdist(sqdist: np.ndarray, sigma: float) -> np.ndarray:
+    """The paper's kernel exp(-||x - x'||^2 / (2 sigma^2)) as a new float64 array."""
+    K = np.array(sqdist, dtype=np.float64, copy=True)
+    K *= -1.0 / (2.0 * sigma * sigma)
+    np.exp(K, out=K)
+    return K
+
+
+class KernelEngine:
+    """Incrementally grown squared-distance cache over the standardised rows of D.
+
+    Parameters
+    ----------
+    dtype : "float64" (default) or "float32"
+        Storage and arithmetic precision of the standardised rows and of all distances.
+        float32 halves memory and roughly doubles BLAS speed; see the tests for how often
+        its one-class SVM decisions differ from float64 (the SVM solver always runs in
+        float64 on the kernel built from these distances).
+    query_cache_rows : int, default 4096
+        At most this many scored (queried) rows keep their distances to D, so that
+        re-scoring the same batch (e.g. several selectors on one roll-out, Fig. 6) and
+        appending scored states to D (the learner's aggregation step) reuse them.
+        0 disables the cache.
+
+    Behaviour
+    ---------
+    ``fit(X)``: if the first rows of ``X`` are exactly the rows held (compared after
+    standardisation), only the new rows are computed, and rows that were scored with
+    :meth:`query_sqdist` before reuse their cached distances; if ``X`` is a prefix of what is
+    held nothing is computed (selectors use the leading block). Anything else means a new
+    data set: the engine starts over, warns with :class:`KernelEngineReset` (unless it was
+    empty) and increments ``generation_`` so selectors fitted earlier refuse to score with
+    a stale cache.
+
+    Standardisation: per-dimension mean and scale come from the first data set the engine
+    is fitted on (D0) and stay fixed as D grows. Re-estimating them each iteration would
+    change every cached distance; with D0 drawn from the same task the difference is a mild
+    rescaling of the bandwidth. Zero-variance dimensions get scale 1.
+
+    Memory (what is held; ``nbytes`` reports it): the standardised rows (n x d), their
+    squared norms (n), the squared-distance matrix (n x n) and the query cache
+    (<= ``query_cache_rows`` x n distances plus a 16-byte digest per row), all in ``dtype``.
+    Paper scale, float64, n = 5,500, d = 27,926: rows 1.23 GB, distances 242 MB, cache at
+    most 180 MB (float32: half). Transient peaks: growing D briefly holds the old and the
+    new arrays (2 x rows + 2 x distances); fitting a one-class SVM on m rows builds an
+    m x m float64 Gram matrix (the solver's input).
+    """
+
+    def __init__(self, dtype: str = "float64", query_cache_rows: int = 4096) -> None:
+        self.dtype = dtype
+        self.query_cache_rows = query_cache_rows
+        self.generation_ = 0
+        self._clear()
+
+    def __repr__(self) -> str:
+        return (
+            f"KernelEngine(dtype={self.dtype!r}, query_cache_rows={self.query_cache_rows}) "
+            f"holding {self.n_rows} rows"
+        )
+
+    @property
+    def n_rows(self) -> int:
+        """Number of rows of D held."""
+        return 0 if self._Z is None else self._Z.shape[0]
+
+    @property
+    def n_features(self) -> int | None:
+        """Feature dimension of the held rows (None before the first fit)."""
+        return None if self._Z is None else self._Z.shape[1]
+
+    @property
+    def mean_(self) -> np.ndarray:
+        """Per-dimension mean used for standardisation (fixed at the first fit)."""
+        self._require_fitted()
+        return self._mean
+
+    @property
+    def scale_(self) -> np.ndarray:
+        """Per-dimension scale used for standardisation (fixed at the first fit)."""
+        self._require_fitted()
+        return self._scale
+
+    @property
+    def sqdist_(self) -> np.ndarray:
+        """Read-only view of the squared distances between all held rows (n x n)."""
+        self._require_fitted()
+        view = self._D2.view()
+        view.flags.writeable = False
+        return view
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the cache (rows, norms, distances, query cache)."""
+        if self._Z is None:
+            return 0
+        cached = sum(
+            batch.sqdist.nbytes + 16 * len(batch.row_digests) for batch in self._cache.values()
+        )
+        return self._Z.nbytes + self._sq.nbytes + self._D2.nbytes + cached
+
+    def transform(self, X: np.ndarray) -> np.ndarray:
+        """Standardise ``X`` with the engine's fixed mean and scale, in the engine dtype."""
+        self._require_fitted()
+        X = self._check_rows(X, "X")
+        return standardise(X, self._mean, self._scale, self._np_dtype)
+
+    def fit(self, X: np.ndarray) -> KernelEngine:
+        """Make the engine hold ``X`` (n, d) as its leading rows; see the class docstring."""
+        self._np_dtype = self._check_params()
+        X = self._as_2d(X, "X")
+        if self._Z is None:
+            self._start_over(X, warn=False)
+            return self
+        if X.shape[1] != self._Z.shape[1] or not self._holds_prefix(X):
+            self._start_over(X, warn=True)
+            return self
+        if X.shape[0] > self.n_rows:
+            self._append(X[self.n_rows :])
+        return self
+
+    def query_sqdist(self, X: np.ndarray) -> np.ndarray:
+        """Squared distances (m, n_rows) of the standardised rows of ``X`` to every held row.
+
+        Results are cached per batch (see ``query_cache_rows``): scoring the same batch again
+        costs only a digest, and after D grew only the new columns are computed.
+        """
+        self._require_fitted()
+        Zq = self.transform(X)
+        key = _batch_digest(Zq)
+        batch = self._cache.get(key)
+        if batch is None:
+            sqdist = _cross_sqdist(Zq, _squared_norms(Zq), self._Z, self._sq)
+            self.stats_["query_rows_computed"] += Zq.shape[0]
+            self._remember(key, Zq, sqdist)
+        else:
+            self._cache.move_to_end(key)
+            self.stats_["query_rows_reused"] += Zq.shape[0]
+            done = batch.sqdist.shape[1]
+            if done < self.n_rows:
+                extra = _cross_sqdist(Zq, _squared_norms(Zq), self._Z[done:], self._sq[done:])
+                batch.sqdist = np.hstack([batch.sqdist, extra])
+            sqdist = batch.sqdist
+        view = sqdist[:, : self.n_rows]
+        view.flags.writeable = False
+        return view
+
+    def _check_params(self) -> np.dtype:
+        try:
+            dtype = np.dtype(self.dtype)
+        except TypeError as err:
+            raise ValueError(
+                f"dtype={self.dtype!r} is not a dtype; use 'float64' or 'float32'"
+            ) from err
+        if dtype not in _ALLOWED_DTYPES:
+            raise ValueError(f"dtype={self.dtype!r} is not allowed; use 'float64' or 'float32'")
+        cache_rows = self.query_cache_rows
+        if (
+            isinstance(cache_rows, bool)
+            or not isinstance(cache_rows, (int, np.integer))
+            or cache_rows < 0
+        ):
+            raise ValueError(f"query_cache_rows={cache_rows!r} must be an integer >= 0")
+        return dtype
+
+    def _clear(self) -> None:
+        self._Z: np.ndarray | None = None
+        self._sq = np.empty(0)
+        self._D2 = np.empty((0, 0))
+        self._mean = np.empty(0)
+        self._scale = np.empty(0)
+        self._cache: OrderedDict[bytes, _QueryBatch] = OrderedDict()
+        self._row_index: dict[bytes, tuple[bytes, int]] = {}
+        self.stats_ = {
+            "train_rows_computed": 0,
+            "train_rows_reused": 0,
+            "query_rows_computed": 0,
+            "query_rows_reused": 0,
+        }
+
+    def _start_over(self, X: np.ndarray, warn: bool) -> None:
+        if warn:
+            warnings.warn(
+                f"KernelEngine was fitted on {X.shape[0]} rows that do not extend the "
+                f"{self.n_rows} rows it holds; recomputing from scratch with new "
+                "standardisation (selectors fitted before must be refitted)",
+                KernelEngineReset,
+                stacklevel=3,
+            )
+        self._clear()
+        self.generation_ += 1
+        self._mean, self._scale = fit_standardisation(X)
+        Z = standardise(X, self._mean, self._scale, self._np_dtype)
+        self._sq = _squared_norms(Z)
+        self._D2 = _self_sqdist(Z, self._sq)
+        self._Z = Z
+        self.stats_["train_rows_computed"] += Z.shape[0]
+
+    def _holds_prefix(self, X: np.ndarray) -> bool:
+        n = min(X.shape[0], self.n_rows)
+        for start in range(0, n, _PREFIX_CHECK_CHUNK):
+            stop = min(start + _PREFIX_CHECK_CHUNK, n)
+            Z = standardise(X[start:stop], self._mean, self._scale, self._np_dtype)
+            if not np.array_equal(Z, self._Z[start:stop]):
+                return False
+        return True
+
+    def _append(self, X_new: np.ndarray) -> None:
+        n, m = self.n_rows, X_new.shape[0]
+        Z_new = standardise(X_new, self._mean, self._scale, self._np_dtype)
+        sq_new = _squared_norms(Z_new)
+        cross = np.empty((m, n), dtype=self._np_dtype)
+        missing = np.ones(m, dtype=bool)
+        for i in range(m):
+            hit = self._row_index.get(_row_digest(Z_new[i]))
+            if hit is None:
+                continue
+            batch = self._cache[hit[0]]
+            if batch.sqdist.shape[1] >= n:
+                cross[i] = batch.sqdist[hit[1], :n]
+                missing[i] = False
+        if missing.any():
+            cross[missing] = _cross_sqdist(Z_new[missing], sq_new[missing], self._Z, self._sq)
+        D2 = np.empty((n + m, n + m), dtype=self._np_dtype)
+        D2[:n, :n] = self._D2
+        D2[n:, :n] = cross
+        D2[:n, n:] = cross.T
+        D2[n:, n:] = _self_sqdist(Z_new, sq_new)
+        self._D2 = D2
+        self._Z = np.concatenate([self._Z, Z_new])
+        self._sq = np.concatenate([self._sq, sq_new])
+        self.stats_["train_rows_computed"] += int(missing.sum())
+        self.stats_["train_rows_reused"] += int(m - missing.sum())
+
+    def _remember(self, key: bytes, Zq: np.ndarray, sqdist: np.ndarray) -> None:
+        m = Zq.shape[0]
+        if m > self.query_cache_rows:
+            return
+        while self._cache and self._cached_rows() + m > self.query_cache_rows:
+            old_key, old = self._cache.popitem(last=False)
+            for digest in old.row_digests:
+                if self._row_index.get(digest, (None,))[0] == old_key:
+                    del self._row_index[digest]
+        digests = [_row_digest(Zq[i]) for i in range(m)]
+        self._cache[key] = _QueryBatch(row_digests=digests, sqdist=sqdist)
+        for i, digest in enumerate(digests):
+            self._row_index[digest] = (key, i)
+
+    def _cached_rows(self) -> int:
+        return sum(len(batch.row_digests) for batch in self._cache.values())
+
+    def _require_fitted(self) -> None:
+        if self._Z is None:
+            raise RuntimeError("KernelEngine holds no data yet; call fit(X) first")
+
+    def _check_rows(self, X: np.ndarray, name: str) -> np.ndarray:
+        X = self._as_2d(X, name)
+        if X.shape[1] != self._Z.shape[1]:
+            raise ValueError(
+                f"{name} has {X.shape[1]} features but the engine holds rows with "
+                f"{self._Z.shape[1]} features"
+            )
+        return X
+
+    @staticmethod
+    def _as_2d(X: np.ndarray, name: str) -> np.ndarray:
+        X = np.asarray(X)
+        if X.ndim != 2 or X.shape[0] == 0 or X.shape[1] == 0:
+            raise ValueError(f"{name} must be a non-empty 2-D array (n, d), got shape {X.shape}")
+        if not np.issubdtype(X.dtype, np.number) or np.issubdtype(X.dtype, np.complexfloating):
+            raise ValueError(f"{name} must hold real numbers, got dtype {X.dtype}")
+        if not np.all(np.isfinite(X)):
+            raise ValueError(f"{name} contains NaN or infinite values")
+        return X

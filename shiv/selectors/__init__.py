@@ -1,0 +1,25 @@
+"""Query selectors: which roll-out states the supervisor labels (paper Sec. IV, VI-B).
+
+Every selector is ``fit(X, U, policy) -> self`` on the aggregated data D = (X, U) with the
+policy already fitted on it, then ``is_risky(X) -> bool array (n,)``. Selectors with
+``uses_kernel_engine = True`` take ``engine=`` to share one
+:class:`shiv.kernels.KernelEngine` per run.
+"""
+
+from shiv.selectors.ask_always import AskAlways
+from shiv.selectors.base import QuerySelector
+from shiv.selectors.committee import QueryByCommittee
+from shiv.selectors.confidence import Confidence
+from shiv.selectors.mmd import MMD
+from shiv.selectors.novelty import NoveltyOCSVM
+from shiv.selectors.shiv_selector import SHIV
+
+__all__ = [
+    "MMD",
+    "SHIV",
+    "AskAlways",
+    "Confidence",
+    "NoveltyOCSVM",
+    "QueryByCommittee",
+    "QuerySelector",
+]

@@ -1,0 +1,48 @@
+"""Shared plumbing of the selectors that work on the kernel engine (SHIV, novelty, MMD)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shiv.kernels import KernelEngine
+from shiv.selectors.base import QuerySelector, check_states
+
+
+class KernelSelector(QuerySelector):
+    """A selector whose kernel computations go through a :class:`KernelEngine`.
+
+    With ``engine=None`` the selector creates a private engine at its first fit and keeps
+    it for later fits, so refitting on a grown D is still incremental. A shared engine
+    (one per run) lets several selectors reuse each other's distances.
+    """
+
+    uses_kernel_engine = True
+
+    def _fit_engine(self, X: np.ndarray) -> KernelEngine:
+        engine = self.engine
+        if engine is None:
+            engine = getattr(self, "_private_engine", None)
+            if engine is None:
+                engine = KernelEngine()
+                self._private_engine = engine
+        if not isinstance(engine, KernelEngine):
+            raise TypeError(
+                f"engine must be a shiv.kernels.KernelEngine or None, got {type(engine).__name__}"
+            )
+        engine.fit(X)
+        self.engine_ = engine
+        self.n_train_ = X.shape[0]
+        self.n_features_in_ = X.shape[1]
+        self._engine_generation = engine.generation_
+        return engine
+
+    def _query_sqdist(self, X: np.ndarray) -> np.ndarray:
+        """Squared distances (m, >= n_train_) of the standardised ``X`` to the engine's rows."""
+        self._check_fitted("engine_")
+        X = check_states(X, "X", self.n_features_in_)
+        if self.engine_.generation_ != self._engine_generation:
+            raise RuntimeError(
+                f"the KernelEngine shared by this {type(self).__name__} was refitted on a "
+                "different data set since this selector was fitted; refit the selector"
+            )
+        return self.engine_.query_sqdist(X)

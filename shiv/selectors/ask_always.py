@@ -1,0 +1,24 @@
+"""DAgger's query rule: every visited state is labelled (paper Sec. V with no selection)."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator
+
+from shiv.selectors.base import QuerySelector, check_states, check_training_data
+
+
+class AskAlways(QuerySelector):
+    """Every state is risky, so the learner loop becomes DAgger (beta = 0)."""
+
+    def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> AskAlways:
+        """Only checks the inputs; there is nothing to learn."""
+        X, _ = check_training_data(X, U, policy)
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def is_risky(self, X: np.ndarray) -> np.ndarray:
+        """All True."""
+        self._check_fitted("n_features_in_")
+        X = check_states(X, "X", self.n_features_in_)
+        return np.ones(X.shape[0], dtype=bool)

@@ -1,0 +1,99 @@
+"""What every query selector is, and the input checks they share (SPEC "Query selectors").
+
+A query selector decides, state by state, whether the learner asks the supervisor for a
+label (paper Sec. V, Step 2). It follows scikit-learn conventions: ``__init__`` only
+stores parameters, ``fit(X, U, policy)`` learns from the aggregated data set D = (X, U)
+and the policy already fitted on it and returns ``self``, and learned state ends in ``_``.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+from sklearn.base import BaseEstimator
+from sklearn.exceptions import NotFittedError
+from sklearn.utils.validation import check_is_fitted
+
+
+class QuerySelector(BaseEstimator):
+    """Base class: ``fit(X, U, policy) -> self`` and ``is_risky(X) -> bool array (n,)``.
+
+    ``uses_kernel_engine`` tells the learner whether the constructor takes ``engine=``
+    (the shared :class:`shiv.kernels.KernelEngine` of a run).
+    """
+
+    uses_kernel_engine: bool = False
+
+    def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> QuerySelector:
+        """Learn which states are risky from D = (X, U) and the policy fitted on it."""
+        raise NotImplementedError
+
+    def is_risky(self, X: np.ndarray) -> np.ndarray:
+        """Boolean array (n,): True where the supervisor should be asked."""
+        raise NotImplementedError
+
+    def _check_fitted(self, attribute: str) -> None:
+        if not hasattr(self, attribute):
+            raise NotFittedError(
+                f"This {type(self).__name__} is not fitted yet; call fit(X, U, policy) first"
+            )
+
+
+def check_states(X: np.ndarray, name: str = "X", n_features: int | None = None) -> np.ndarray:
+    """``X`` as a finite, non-empty 2-D float array, optionally with ``n_features`` columns."""
+    X = np.asarray(X)
+    if X.ndim != 2 or X.shape[0] == 0 or X.shape[1] == 0:
+        raise ValueError(f"{name} must be a non-empty 2-D array (n, d), got shape {X.shape}")
+    if not np.issubdtype(X.dtype, np.number) or np.issubdtype(X.dtype, np.complexfloating):
+        raise ValueError(f"{name} must hold real numbers, got dtype {X.dtype}")
+    if not np.all(np.isfinite(X)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    if n_features is not None and X.shape[1] != n_features:
+        raise ValueError(
+            f"{name} has {X.shape[1]} features but the selector was fitted on {n_features}"
+        )
+    return X
+
+
+def check_training_data(
+    X: np.ndarray, U: np.ndarray, policy: BaseEstimator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Validate D = (X, U) and that ``policy`` is a fitted scikit-learn estimator."""
+    X = check_states(X)
+    U = np.asarray(U)
+    if U.ndim == 0 or U.shape[0] != X.shape[0]:
+        raise ValueError(
+            f"U must have one control per state: X has {X.shape[0]} rows, U has shape {U.shape}"
+        )
+    if not hasattr(policy, "predict"):
+        raise TypeError(
+            f"policy must be a fitted scikit-learn estimator with predict(), "
+            f"got {type(policy).__name__}"
+        )
+    try:
+        check_is_fitted(policy)
+    except NotFittedError as err:
+        raise NotFittedError(
+            f"policy {type(policy).__name__} is not fitted; fit it on (X, U) before the selector"
+        ) from err
+    return X, U
+
+
+def check_positive(name: str, value: object) -> float:
+    """A finite real number > 0."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    if value <= 0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+    return float(value)
+
+
+def check_fraction(name: str, value: object, allow_one: bool = True) -> float:
+    """A real number in (0, 1] (or (0, 1) when ``allow_one`` is False)."""
+    interval = "(0, 1]" if allow_one else "(0, 1)"
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+        raise ValueError(f"{name} must be a number in {interval}, got {value!r}")
+    if not (0 < value < 1 or (allow_one and value == 1)):
+        raise ValueError(f"{name} must be in {interval}, got {value!r}")
+    return float(value)

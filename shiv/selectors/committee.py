@@ -1,0 +1,100 @@
+"""Query by committee: disagreement of bagged policies (paper Sec. VI-B, Fig. 2b)."""
+
+from __future__ import annotations
+
+import numbers
+from itertools import combinations
+
+import numpy as np
+from sklearn.base import BaseEstimator, clone, is_classifier
+
+from shiv.selectors.base import QuerySelector, check_fraction, check_states, check_training_data
+from shiv.selectors.losses import as_class_labels, as_control_matrix, surrogate_loss
+
+
+class _ConstantClassifier:
+    """A committee member whose training subset held a single class: always predicts it."""
+
+    def __init__(self, label: object) -> None:
+        self.label = label
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        return np.full(X.shape[0], self.label)
+
+
+class QueryByCommittee(QuerySelector):
+    """Risky where a committee of policies trained on random subsets of D disagrees.
+
+    Each of ``n_members`` members is ``sklearn.base.clone(policy)`` fitted on its own
+    random subset of ceil(subsample * n) states drawn without replacement (the paper: 3
+    overlapping subsets of 80 % each, Linear SVMs). A member whose subset holds a single
+    class cannot be fitted by most classifiers and predicts that class.
+
+    Classifier policy: risky where the members' predicted classes are not all equal.
+    Regressor policy: risky where the committee spread, the largest pairwise L2 distance
+    between the members' predicted control vectors, exceeds eps, the median training L2
+    error ||pi(x_i) - u_i|| of the policy itself (the SHIV default eps, SPEC).
+
+    ``random_state`` (None, an int or a ``numpy.random.Generator``) seeds the subsets via
+    ``numpy.random.default_rng``; a Generator is advanced by each fit.
+    """
+
+    def __init__(self, n_members: int = 3, subsample: float = 0.8, random_state=None) -> None:
+        self.n_members = n_members
+        self.subsample = subsample
+        self.random_state = random_state
+
+    def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> QueryByCommittee:
+        """Fit the committee members on their random subsets."""
+        if (
+            isinstance(self.n_members, bool)
+            or not isinstance(self.n_members, numbers.Integral)
+            or self.n_members < 2
+        ):
+            raise ValueError(
+                f"n_members must be an integer >= 2 (one member never disagrees), "
+                f"got {self.n_members!r}"
+            )
+        subsample = check_fraction("subsample", self.subsample)
+        X, U = check_training_data(X, U, policy)
+        n = X.shape[0]
+        rng = np.random.default_rng(self.random_state)
+        size = max(1, int(np.ceil(subsample * n)))
+        self.classifier_ = is_classifier(policy)
+        if self.classifier_:
+            U = as_class_labels(U, n, "U")
+            self.eps_ = 0.0
+        else:
+            self.eps_ = float(np.median(surrogate_loss(policy, X, U)))
+        self.subsets_ = [
+            np.sort(rng.choice(n, size=size, replace=False)) for _ in range(self.n_members)
+        ]
+        self.members_ = [self._fit_member(policy, X[rows], U[rows]) for rows in self.subsets_]
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def spread(self, X: np.ndarray) -> np.ndarray:
+        """Committee spread (m,): 1.0 where member classes differ, else 0; or max pairwise L2."""
+        self._check_fitted("members_")
+        X = check_states(X, "X", self.n_features_in_)
+        m = X.shape[0]
+        predictions = [member.predict(X) for member in self.members_]
+        if self.classifier_:
+            votes = np.stack([as_class_labels(p, m, "member prediction") for p in predictions])
+            return (votes != votes[:1]).any(axis=0).astype(np.float64)
+        controls = [as_control_matrix(p, m) for p in predictions]
+        spread = np.zeros(m)
+        for a, b in combinations(controls, 2):
+            np.maximum(spread, np.linalg.norm(a - b, axis=1), out=spread)
+        return spread
+
+    def is_risky(self, X: np.ndarray) -> np.ndarray:
+        """True where the members disagree (classifiers) or spread > eps_ (regressors)."""
+        return self.spread(X) > self.eps_
+
+    def _fit_member(self, policy: BaseEstimator, X: np.ndarray, U: np.ndarray):
+        if self.classifier_:
+            labels = np.unique(U)
+            if labels.size == 1:
+                return _ConstantClassifier(labels[0])
+        return clone(policy).fit(X, U)

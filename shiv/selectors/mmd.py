@@ -1,0 +1,57 @@
+"""Maximum Mean Discrepancy risk, the query rule of MMD-IL (paper Sec. VI-B, Fig. 6)."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator
+
+from shiv.kernels import KernelEngine, rbf_from_sqdist
+from shiv.selectors._kernel_selector import KernelSelector
+from shiv.selectors.base import check_fraction, check_positive, check_training_data
+
+_ROW_CHUNK = 1024
+
+
+class MMD(KernelSelector):
+    """Risky where the squared MMD between a point mass at x and D exceeds alpha.
+
+    score(x) = k(x, x) - 2 mean_i k(x, x_i) + mean_ij k(x_i, x_j): low where D is dense
+    (a kernel density estimate), plus D's own spread. alpha is the (1 - quantile) quantile
+    (numpy's linear interpolation) of the training states' own scores, so about
+    ``quantile`` of D lies above it (the same spirit as nu = 0.1). Strictly above alpha =
+    risky. The policy and the controls are ignored.
+    """
+
+    def __init__(
+        self, sigma: float, quantile: float = 0.1, engine: KernelEngine | None = None
+    ) -> None:
+        self.sigma = sigma
+        self.quantile = quantile
+        self.engine = engine
+
+    def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> MMD:
+        """Compute D's kernel mean and the threshold alpha from the training scores."""
+        sigma = check_positive("sigma", self.sigma)
+        quantile = check_fraction("quantile", self.quantile)
+        X, _ = check_training_data(X, U, policy)
+        engine = self._fit_engine(X)
+        n = X.shape[0]
+        sqdist = engine.sqdist_
+        row_means = np.empty(n)
+        for start in range(0, n, _ROW_CHUNK):
+            stop = min(start + _ROW_CHUNK, n)
+            row_means[start:stop] = rbf_from_sqdist(sqdist[start:stop, :n], sigma).mean(axis=1)
+        self.data_spread_ = float(row_means.mean())
+        self.train_scores_ = 1.0 - 2.0 * row_means + self.data_spread_
+        self.alpha_ = float(np.quantile(self.train_scores_, 1.0 - quantile))
+        return self
+
+    def score(self, X: np.ndarray) -> np.ndarray:
+        """The squared MMD score (m,) of each state."""
+        self._check_fitted("alpha_")
+        sqdist = self._query_sqdist(X)[:, : self.n_train_]
+        return 1.0 - 2.0 * rbf_from_sqdist(sqdist, self.sigma).mean(axis=1) + self.data_spread_
+
+    def is_risky(self, X: np.ndarray) -> np.ndarray:
+        """True where score(x) > alpha."""
+        return self.score(X) > self.alpha_

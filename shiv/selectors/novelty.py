@@ -1,0 +1,37 @@
+"""Novelty detection alone: one one-class SVM on all of D (paper Sec. IV, Fig. 2c, Fig. 6)."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator
+
+from shiv.kernels import KernelEngine, LevelSet, fit_level_set
+from shiv.selectors._kernel_selector import KernelSelector
+from shiv.selectors.base import check_fraction, check_positive, check_training_data
+
+
+class NoveltyOCSVM(KernelSelector):
+    """Risky unless strictly inside the (nu, sigma) one-class SVM level set of all of D.
+
+    The policy and the controls are ignored: this is SHIV without the carve-out of
+    misclassified regions (and with g_s fitted on all of D), the "One-Class SVM" of Fig. 6.
+    """
+
+    def __init__(self, sigma: float, nu: float = 0.1, engine: KernelEngine | None = None) -> None:
+        self.sigma = sigma
+        self.nu = nu
+        self.engine = engine
+
+    def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> NoveltyOCSVM:
+        """Fit the one-class SVM on every state of D."""
+        sigma = check_positive("sigma", self.sigma)
+        nu = check_fraction("nu", self.nu)
+        X, _ = check_training_data(X, U, policy)
+        engine = self._fit_engine(X)
+        self.level_set_: LevelSet = fit_level_set(engine, np.arange(X.shape[0]), sigma, nu)
+        return self
+
+    def is_risky(self, X: np.ndarray) -> np.ndarray:
+        """True where g(x) != 1."""
+        self._check_fitted("level_set_")
+        return self.level_set_.membership(self._query_sqdist(X)) != 1
