@@ -1,0 +1,49 @@
+"""Pictures of a needle roll-out: the needle tip's path in 3-D with start, goal and end."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def save_tip_path(path: np.ndarray, goal: np.ndarray, out_file: Path) -> Path:
+    """Draw the tip positions ``path`` (T x 3, cm) and the goal (3,) into ``out_file``.
+
+    A 3-D view beside the x-y and x-z projections, so the approach to the goal is readable
+    whatever the viewing angle.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = np.asarray(path, dtype=float).reshape(-1, 3)
+    fig = plt.figure(figsize=(12, 4))
+    ax3 = fig.add_subplot(1, 3, 1, projection="3d")
+    ax3.plot(*path.T, color="tab:blue", lw=1.5, label="tip path")
+    ax3.scatter(*path[0], color="tab:green", s=40, label="start")
+    ax3.scatter(*goal, color="tab:red", marker="*", s=120, label="goal")
+    ax3.scatter(*path[-1], color="black", marker="x", s=50, label="final")
+    ax3.set_xlabel("x [cm]")
+    ax3.set_ylabel("y [cm]")
+    ax3.set_zlabel("z [cm]")
+    ax3.legend(loc="upper left", fontsize=7)
+    for k, (i, j) in enumerate([(0, 1), (0, 2)], start=2):
+        ax = fig.add_subplot(1, 3, k)
+        names = "xyz"
+        ax.plot(path[:, i], path[:, j], color="tab:blue", lw=1.5)
+        ax.scatter(path[0, i], path[0, j], color="tab:green", s=40)
+        ax.scatter(goal[i], goal[j], color="tab:red", marker="*", s=120)
+        ax.scatter(path[-1, i], path[-1, j], color="black", marker="x", s=50)
+        ax.set_xlabel(f"{names[i]} [cm]")
+        ax.set_ylabel(f"{names[j]} [cm]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    dist = float(np.linalg.norm(path[-1] - goal))
+    fig.suptitle(f"Needle tip path: {len(path)} poses, final distance to goal {dist:.3f} cm")
+    fig.tight_layout()
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_file, dpi=100)
+    plt.close(fig)
+    return out_file
