@@ -1,0 +1,201 @@
+"""The scripted human stand-in: reaches around the clutter, closes the gripper on the target.
+
+The paper's supervisor was a person with a game pad (Sec. VI-A.2). Ours is a state-feedback
+controller, so it gives a sensible control from any state the learner may reach:
+
+* jaws closed (or closing) on nothing: open them while backing off;
+* target between the jaws, deep enough: close;
+* lined up behind the target (in the approach corridor along the radial direction): push
+  straight in, slowing down, correcting the lateral error;
+* anywhere else: head for the pre-grasp point in front of the target, steering tangentially
+  around every box (and the target itself) whose inflated disc blocks the way.
+
+Human-like imprecision comes from :class:`HumanNoise`, a low-pass filtered (AR(1)) velocity
+error plus occasional hesitations in which the hand slows down. Its state lives in the
+environment and advances with the environment clock, whoever is acting, so labelling a
+restored snapshot reproduces exactly what the supervisor would have done then.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from shiv.domains.grasping.arm import ee_pose, joint_points
+from shiv.domains.grasping.layout import TARGET
+from shiv.domains.grasping.world import PhysicsState, TableWorld
+
+
+@dataclass(frozen=True)
+class HumanNoise:
+    """AR(1) velocity noise and random hesitations of the human stand-in.
+
+    ``std`` is the stationary standard deviation of the added (vx, vy) noise, ``corr`` the
+    per-step correlation (the low-pass filter), ``hesitation_prob`` the per-step chance of
+    starting a hesitation lasting ``hesitation_steps`` (inclusive range) steps during which
+    the commanded speed is multiplied by ``hesitation_scale``.
+    """
+
+    std: float = 0.2
+    corr: float = 0.85
+    hesitation_prob: float = 0.03
+    hesitation_steps: tuple[int, int] = (3, 8)
+    hesitation_scale: float = 0.25
+
+    def __post_init__(self) -> None:
+        if self.std < 0:
+            raise ValueError(f"noise std must be >= 0, got {self.std}")
+        if not 0.0 <= self.corr < 1.0:
+            raise ValueError(f"noise corr must be in [0, 1), got {self.corr}")
+        if not 0.0 <= self.hesitation_prob <= 1.0:
+            raise ValueError(f"hesitation_prob must be in [0, 1], got {self.hesitation_prob}")
+
+    def initial(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """Noise state at the start of an episode (drawn from the stationary law)."""
+        return {"ou": rng.normal(0.0, self.std, size=2), "hesitate": np.array(0)}
+
+    def advance(self, noise: dict[str, np.ndarray], rng: np.random.Generator) -> dict:
+        """Noise state one step later; always draws the same number of variates."""
+        eps = rng.normal(0.0, 1.0, size=2)
+        start = rng.random()
+        length = rng.integers(self.hesitation_steps[0], self.hesitation_steps[1] + 1)
+        ou = self.corr * noise["ou"] + math.sqrt(1.0 - self.corr**2) * self.std * eps
+        hes = int(noise["hesitate"])
+        if hes > 0:
+            hes -= 1
+        elif start < self.hesitation_prob:
+            hes = int(length)
+        return {"ou": ou, "hesitate": np.array(hes)}
+
+    def apply(self, action: np.ndarray, noise: dict[str, np.ndarray]) -> np.ndarray:
+        """The nominal control as the imprecise human would give it.
+
+        While pressing the close button the hand is steadier (30 % of the drift).
+        """
+        out = np.array(action, dtype=float)
+        scale = self.hesitation_scale if int(noise["hesitate"]) > 0 else 1.0
+        steady = 0.3 if out[2] >= 0.5 else 1.0
+        out[:2] = np.clip(scale * (out[:2] + steady * noise["ou"]), -1.0, 1.0)
+        return out
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 1e-9 else np.zeros_like(v)
+
+
+def _rotate(v: np.ndarray, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
+@dataclass(frozen=True)
+class ScriptedReacher:
+    """Noise-free controller (vx, vy, close) of the human stand-in; see the module docstring.
+
+    ``pre_grasp`` is the distance of the pre-grasp point in front of the target along the
+    approach axis, ``corridor`` the lateral error within which the reacher pushes straight
+    in, ``clearance`` the free space it keeps between the gripper and other boxes.
+    """
+
+    world: TableWorld
+    pre_grasp: float = 14.0
+    corridor: float = 3.0
+    clearance: float = 2.0
+    close_depth: float = 1.5
+    close_lateral: float = 2.5
+
+    def _avoid(self, ee: np.ndarray, goal: np.ndarray, state: PhysicsState) -> np.ndarray:
+        """Heading towards ``goal``, turned around the nearest box whose inflated disc blocks it.
+
+        The box is passed on the side of the end-effector relative to the line from the box
+        to the goal, so the choice does not flip while circling it.
+        """
+        direction = _unit(goal - ee)
+        dist = float(np.linalg.norm(goal - ee))
+        geom = self.world.geom
+        reach = geom.palm_half_width + self.clearance
+        best, best_along = None, math.inf
+        for i in range(len(self.world.half_sizes)):
+            if state["fallen"][i]:
+                continue
+            centre = state["pos"][i]
+            radius = float(np.hypot(*self.world.half_sizes[i]))
+            radius += 0.5 * geom.open_gap if i == TARGET else reach
+            rel = centre - ee
+            along = float(rel @ direction)
+            across = float(rel[0] * direction[1] - rel[1] * direction[0])
+            inside = float(np.linalg.norm(rel)) < radius and along > -radius
+            ahead = 0.0 < along < dist + 0.5 * radius and abs(across) < radius
+            if (inside or ahead) and along < best_along:
+                best, best_along = (rel, radius, across), along
+        if best is None:
+            return direction
+        rel, radius, across = best
+        d = float(np.linalg.norm(rel))
+        to_goal = goal - (ee + rel)
+        side = float(to_goal[0] * (-rel[1]) - to_goal[1] * (-rel[0]))
+        turn = 1.0 if side > 0 else -1.0
+        if d <= radius:
+            away = -rel / max(d, 1e-9)
+            tangent = _rotate(away, -turn * math.pi / 2)
+            return _unit(0.7 * tangent + min(1.0, 0.3 + 2.0 * (1.0 - d / radius)) * away)
+        half_angle = math.asin(min(radius / d, 1.0))
+        return _rotate(_unit(rel), turn * half_angle)
+
+    def _caught_obstacle(self, state: PhysicsState) -> float | None:
+        """Lateral offset of an obstacle caught in the jaws or pressed on the palm, if any."""
+        geom = self.world.geom
+        coords = self.world.gripper_coords(state["q"], state["pos"])
+        for i in range(len(coords)):
+            if i == TARGET or state["fallen"][i]:
+                continue
+            f, lat = coords[i]
+            reach = float(np.max(self.world.half_sizes[i]))
+            if -1.0 < f < geom.jaw_length + 0.5 * reach and abs(lat) < 0.5 * geom.open_gap + 1.0:
+                return float(lat)
+        return None
+
+    def action(self, state: PhysicsState) -> np.ndarray:
+        """The control (vx, vy, close) at ``state``."""
+        world, geom = self.world, self.world.geom
+        q = state["q"]
+        pose = ee_pose(geom, q)
+        ee, phi = pose[:2], float(pose[2])
+        heading = np.array([math.cos(phi), math.sin(phi)])
+        closure = float(state["closure"])
+        if state["fallen"][TARGET]:
+            return np.array([-0.5 * heading[0], -0.5 * heading[1], 0.0])
+        target = state["pos"][TARGET]
+        f, lat = world.gripper_coords(q, target)
+        lined_up = 0.0 < f < geom.grasp_depth + self.close_depth and abs(lat) < self.close_lateral
+        if world.between_jaws(state, TARGET) and (lined_up or closure > 0.05):
+            return np.array([0.0, 0.0, 1.0])
+        if closure > 0.15:
+            back = -0.5 * heading
+            return np.array([back[0], back[1], 0.0])
+        caught = self._caught_obstacle(state)
+        if caught is not None:
+            side = np.array([-heading[1], heading[0]])
+            back = -0.7 * heading - 0.5 * math.copysign(1.0, caught) * side
+            return np.array([back[0], back[1], 0.0])
+        base = np.asarray(geom.base)
+        axis = _unit(target - base)
+        side = np.array([-axis[1], axis[0]])
+        pre = target - self.pre_grasp * axis
+        s = float((ee - pre) @ axis)
+        e_lat = float((ee - pre) @ side)
+        palm = joint_points(geom, q)[3]
+        behind_target = float((target - palm) @ axis) > 0.0
+        if abs(e_lat) < self.corridor + 0.1 * max(s, 0.0) and s > -4.0 and behind_target:
+            remaining = float((target - ee) @ axis)
+            speed = float(np.clip(0.15 + 0.08 * remaining, 0.15, 0.8))
+            v = speed * axis - 0.25 * e_lat * side
+            return np.array([v[0], v[1], 0.0])
+        dist = float(np.linalg.norm(pre - ee))
+        direction = self._avoid(ee, pre, state)
+        speed = float(np.clip(dist / 8.0, 0.3, 1.0))
+        v = speed * direction
+        return np.array([v[0], v[1], 0.0])
