@@ -52,37 +52,45 @@ def link_angles(q: np.ndarray) -> np.ndarray:
 
 def joint_points(geom: ArmGeometry, q: np.ndarray) -> np.ndarray:
     """(4, 2) array: base, elbow, wrist and palm centre."""
-    phi = link_angles(q)
-    lengths = np.asarray(geom.link_lengths)
-    steps = lengths[:, None] * np.stack([np.cos(phi), np.sin(phi)], axis=1)
-    return np.vstack([np.asarray(geom.base), np.asarray(geom.base) + np.cumsum(steps, axis=0)])
+    x, y = geom.base
+    pts = [(x, y)]
+    phi = 0.0
+    for length, angle in zip(geom.link_lengths, q, strict=True):
+        phi += float(angle)
+        x += length * math.cos(phi)
+        y += length * math.sin(phi)
+        pts.append((x, y))
+    return np.array(pts)
 
 
 def ee_pose(geom: ArmGeometry, q: np.ndarray) -> np.ndarray:
     """End-effector centre (x, y) and gripper heading phi."""
-    phi = float(np.sum(q))
-    palm = joint_points(geom, q)[-1]
+    x, y = geom.base
+    phi = 0.0
+    for length, angle in zip(geom.link_lengths, q, strict=True):
+        phi += float(angle)
+        x += length * math.cos(phi)
+        y += length * math.sin(phi)
     return np.array(
-        [
-            palm[0] + geom.grasp_depth * math.cos(phi),
-            palm[1] + geom.grasp_depth * math.sin(phi),
-            phi,
-        ]
+        [x + geom.grasp_depth * math.cos(phi), y + geom.grasp_depth * math.sin(phi), phi]
     )
 
 
 def jacobian(geom: ArmGeometry, q: np.ndarray) -> np.ndarray:
     """3x3 Jacobian of (x, y, phi) of the end-effector centre with respect to q."""
-    phi = link_angles(q)
-    lengths = np.array(geom.link_lengths, dtype=float)
-    lengths[2] += geom.grasp_depth
-    sx = lengths * np.sin(phi)
-    cx = lengths * np.cos(phi)
-    jac = np.empty((3, 3))
-    jac[0] = -np.cumsum(sx[::-1])[::-1]
-    jac[1] = np.cumsum(cx[::-1])[::-1]
-    jac[2] = 1.0
-    return jac
+    q0, q1, q2 = (float(v) for v in q)
+    phis = (q0, q0 + q1, q0 + q1 + q2)
+    l0, l1, l2 = geom.link_lengths
+    lengths = (l0, l1, l2 + geom.grasp_depth)
+    sx = [ln * math.sin(p) for ln, p in zip(lengths, phis, strict=True)]
+    cx = [ln * math.cos(p) for ln, p in zip(lengths, phis, strict=True)]
+    return np.array(
+        [
+            [-(sx[0] + sx[1] + sx[2]), -(sx[1] + sx[2]), -sx[2]],
+            [cx[0] + cx[1] + cx[2], cx[1] + cx[2], cx[2]],
+            [1.0, 1.0, 1.0],
+        ]
+    )
 
 
 def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
