@@ -1,5 +1,5 @@
 # Targets the README and CI call. PYTHON is the interpreter of the environment to use.
-PYTHON ?= python3
+PYTHON ?= $(if $(wildcard .venv/bin/python),.venv/bin/python,python3)
 SCALE ?= paper
 
 .PHONY: install test test-slow lint format bench reproduce-paper

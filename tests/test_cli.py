@@ -1,0 +1,90 @@
+"""``shiv-run`` as a user runs it: a subprocess at scale=quick, bad input, determinism."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+REQUIRED_COLUMNS = [
+    "domain",
+    "method",
+    "policy",
+    "seed",
+    "iteration",
+    "states_labeled",
+    "d0_size",
+    "cost",
+    "supervisor_cost",
+    "train_error",
+    "query_rate",
+    "feature_dim",
+    "wall_time_s",
+]
+TIMING_COLUMNS = ["wall_time_s"]
+
+
+def results_files(root: Path) -> list[Path]:
+    return sorted(root.rglob("results.csv"))
+
+
+def test_quick_needle_run_writes_results_and_png(shiv_run, tmp_path):
+    proc = shiv_run("domain=needle", "method=shiv", "scale=quick", "hydra.run.dir=out")
+    assert proc.returncode == 0, proc.stderr
+    csv = tmp_path / "out" / "results.csv"
+    frame = pd.read_csv(csv)
+    assert set(REQUIRED_COLUMNS) <= set(frame.columns)
+    assert list(frame["iteration"]) == list(range(len(frame)))
+    assert frame["states_labeled"].is_monotonic_increasing
+    assert (frame["domain"] == "needle").all() and (frame["method"] == "shiv").all()
+    assert frame["method.sigma"].iloc[0] == 2.0
+    assert list((tmp_path / "out").glob("*.png"))
+
+
+def test_default_output_goes_under_outputs(shiv_run, tmp_path):
+    proc = shiv_run("scale=quick", "method=dagger", "iterations=1")
+    assert proc.returncode == 0, proc.stderr
+    found = results_files(tmp_path / "outputs")
+    assert len(found) == 1
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["domain=nope"], "domain"),
+        (["domain=needle", "method=shiv", "method.sigma=-1"], "method.sigma"),
+        (["domain=needle", "method=shiv", "method.nu=1.5"], "method.nu"),
+        (["domain=needle", "method=shiv", "iterations=0"], "iterations"),
+        (["domain=needle", "method=shiv", "seed=abc"], "seed"),
+        (["domain=needle", "method=confidence"], "classifier"),
+    ],
+)
+def test_bad_input_fails_with_a_short_message_and_no_results(shiv_run, tmp_path, args, expected):
+    proc = shiv_run(*args, "scale=quick")
+    assert proc.returncode != 0
+    message = proc.stderr + proc.stdout
+    assert expected in message
+    assert "Traceback" not in message
+    assert len(message.splitlines()) <= 25
+    assert results_files(tmp_path) == []
+
+
+def test_same_seed_gives_identical_results(shiv_run, tmp_path):
+    for name in ("a", "b"):
+        proc = shiv_run(
+            "domain=needle", "method=shiv", "scale=quick", "seed=7", f"hydra.run.dir={name}"
+        )
+        assert proc.returncode == 0, proc.stderr
+    a = pd.read_csv(tmp_path / "a" / "results.csv").drop(columns=TIMING_COLUMNS)
+    b = pd.read_csv(tmp_path / "b" / "results.csv").drop(columns=TIMING_COLUMNS)
+    pd.testing.assert_frame_equal(a, b)
+
+
+def test_other_seed_gives_other_results(shiv_run, tmp_path):
+    costs = []
+    for seed in (1, 2):
+        proc = shiv_run("scale=quick", f"seed={seed}", f"hydra.run.dir=s{seed}")
+        assert proc.returncode == 0, proc.stderr
+        costs.append(pd.read_csv(tmp_path / f"s{seed}" / "results.csv")["cost"].tolist())
+    assert costs[0] != costs[1]
