@@ -61,10 +61,17 @@ def _cross_sqdist(A: np.ndarray, sq_a: np.ndarray, B: np.ndarray, sq_b: np.ndarr
 
 
 def _self_sqdist(A: np.ndarray, sq_a: np.ndarray) -> np.ndarray:
-    """Squared distances within ``A``: exactly symmetric with an exactly zero diagonal."""
-    D = _cross_sqdist(A, sq_a, A, sq_a)
-    D += D.T
-    D *= 0.5
+    """Squared distances within ``A``: exactly symmetric with an exactly zero diagonal.
+
+    ``A @ A.T`` runs as a symmetric rank-k update (half the flops of a general product,
+    exactly symmetric output) and sq_i + sq_j is commutative, so D is symmetric bit for bit.
+    """
+    gram = A @ A.T
+    gram *= 2.0
+    D = np.add.outer(sq_a, sq_a)
+    D -= gram
+    del gram
+    np.maximum(D, 0.0, out=D)
     np.fill_diagonal(D, 0.0)
     return D
 

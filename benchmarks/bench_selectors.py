@@ -1,0 +1,157 @@
+"""SHIV via the kernel engine vs. scikit-learn's OneClassSVM(kernel='rbf') on raw features.
+
+Not a test: prints, for each n, the wall time of SHIV's fit (g_s and g_r), of scoring one
+roll-out of ``--queries`` states, and of the next iteration's refit after the risky states
+are appended to D, for both paths on the same standardised HOG-like data, with the ratio
+and the agreement of their risky/safe decisions (SPEC "Speed").
+
+    python benchmarks/bench_selectors.py                       # n = 1000, 2000, 4000; d = 2000
+    python benchmarks/bench_selectors.py --n 1000 2000 --d 1000
+    python benchmarks/bench_selectors.py --paper               # n = 3000, d = 20000 (minutes)
+
+BLAS threads are left at their defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from sklearn.neighbors import NearestCentroid
+from sklearn.svm import OneClassSVM
+
+from shiv.kernels import KernelEngine, solver_tol
+from shiv.selectors import SHIV
+
+
+def hog_like(rng: np.random.Generator, n: int, d: int) -> np.ndarray:
+    """Non-negative clustered low-rank-plus-noise features, some dimensions always zero."""
+    centres = rng.normal(size=(6, 12))
+    latent = centres[rng.integers(0, 6, n)] + 0.7 * rng.normal(size=(n, 12))
+    X = latent @ np.abs(rng.normal(size=(12, d))) + 1.5 * rng.normal(size=(n, d))
+    np.maximum(X, 0.0, out=X)
+    X[:, : d // 50] = 0.0
+    return X
+
+
+def naive_shiv(
+    policy, X: np.ndarray, U: np.ndarray, Xq: np.ndarray, mean, scale, sigma: float
+) -> np.ndarray:
+    """SHIV's Eq. 4-5 with two rbf OneClassSVMs on the standardised rows (same tolerances)."""
+    labels = np.where(policy.predict(X) == U, 1, -1)
+    Z, Zq = (X - mean) / scale, (Xq - mean) / scale
+    safe, risky = Z[labels == 1], Z[labels == -1]
+    gamma = 1.0 / (2.0 * sigma * sigma)
+    tol_s, tol_r = solver_tol(0.1, len(safe)), solver_tol(1e-3, len(risky))
+    g_s = OneClassSVM(kernel="rbf", gamma=gamma, nu=0.1, tol=tol_s).fit(safe)
+    inside_s = g_s.decision_function(Zq) > tol_s
+    if len(risky) == 0:
+        return ~inside_s
+    g_r = OneClassSVM(kernel="rbf", gamma=gamma, nu=1e-3, tol=tol_r).fit(risky)
+    outside_r = g_r.decision_function(Zq) < -tol_r
+    return ~(inside_s & outside_r)
+
+
+def timed(fn):
+    start = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - start
+
+
+def bench(n: int, d: int, m: int, seed: int, dtype: str) -> dict[str, float]:
+    rng = np.random.default_rng(seed)
+    X_all = hog_like(rng, n + 2 * m, d)
+    X, rollout, rollout2 = X_all[:n], X_all[n : n + m], X_all[n + m :]
+    rollout *= 1.2
+    w = rng.normal(size=d)
+    U = (X @ w > np.median(X @ w)).astype(int)
+    U[rng.random(n) < 0.1] ^= 1
+    policy = NearestCentroid().fit(
+        X, U
+    )  # cheap and, unlike a linear model with d > n, wrong on some states
+    probe = KernelEngine().fit(X[:300])
+    sigma = float(np.sqrt(np.median(probe.sqdist_) / 2.0))
+
+    engine = KernelEngine(dtype=dtype)
+    shiv = SHIV(sigma, sigma, engine=engine)
+    _, t_fit = timed(lambda: shiv.fit(X, U, policy))
+    labels0 = shiv.labels_.copy()
+    risky, t_score = timed(lambda: shiv.is_risky(rollout))
+    X1 = np.vstack([X, rollout[risky]])
+    U1 = np.r_[U, policy.predict(rollout[risky])]
+    U1[n::2] ^= 1  # the supervisor corrects half of the appended states
+    _, t_refit = timed(lambda: shiv.fit(X1, U1, policy))
+    risky2, t_score2 = timed(lambda: shiv.is_risky(rollout2))
+
+    mean, scale = engine.mean_, engine.scale_
+    naive_risky, t_naive_1 = timed(lambda: naive_shiv(policy, X, U, rollout, mean, scale, sigma))
+    naive_risky2, t_naive_2 = timed(
+        lambda: naive_shiv(policy, X1, U1, rollout2, mean, scale, sigma)
+    )
+    engine_time = t_fit + t_score + t_refit + t_score2
+    naive_time = t_naive_1 + t_naive_2
+    return {
+        "n": n,
+        "d": d,
+        "fit": t_fit,
+        "score": t_score,
+        "refit": t_refit,
+        "score2": t_score2,
+        "engine": engine_time,
+        "naive1": t_naive_1,
+        "naive2": t_naive_2,
+        "naive": naive_time,
+        "ratio": naive_time / engine_time,
+        "agree1": float(np.mean(risky == naive_risky)),
+        "agree2": float(np.mean(risky2 == naive_risky2)),
+        "risky_rate": float(risky.mean()),
+        "appended": int(risky.sum()),
+        "misclassified": float(np.mean(labels0 == -1)),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, nargs="+", default=[1000, 2000, 4000])
+    parser.add_argument("--d", type=int, default=2000)
+    parser.add_argument("--queries", type=int, default=700, help="roll-out states scored")
+    parser.add_argument("--paper", action="store_true", help="n = 3000, d = 20000")
+    parser.add_argument("--dtype", default="float64", choices=["float64", "float32"])
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--warmup-gb",
+        type=float,
+        default=2.0,
+        help="touch this much memory first: VMs that back guest memory lazily make the first"
+        " touch of each page slow (here ~7 ms/MB), which would be billed to whichever path"
+        " allocates first",
+    )
+    args = parser.parse_args()
+    np.ones(int(args.warmup_gb * 2**30 / 8))
+    sizes = [3000] if args.paper else args.n
+    d = 20000 if args.paper else args.d
+    print(
+        "iteration 1 = SHIV fit on D + score roll-out 1; iteration 2 = append the risky states,"
+        " refit, score roll-out 2.  engine: KernelEngine + precomputed OCSVM; naive:"
+        " OneClassSVM(kernel='rbf') from scratch.  times in s"
+    )
+    header = (
+        f"{'n':>6} {'d':>6} {'fit':>7} {'score':>7} {'refit':>7} {'score2':>7} "
+        f"{'engine':>7} {'naive1':>7} {'naive2':>7} {'naive':>7} {'ratio':>6} "
+        f"{'agree1':>7} {'agree2':>7} {'risky%':>6} {'D_r%':>5}"
+    )
+    print(header)
+    for n in sizes:
+        r = bench(n, d, args.queries, args.seed, args.dtype)
+        print(
+            f"{r['n']:>6} {r['d']:>6} {r['fit']:>7.2f} {r['score']:>7.2f} {r['refit']:>7.2f} "
+            f"{r['score2']:>7.2f} {r['engine']:>7.2f} {r['naive1']:>7.2f} {r['naive2']:>7.2f} "
+            f"{r['naive']:>7.2f} {r['ratio']:>6.1f} {r['agree1']:>7.4f} {r['agree2']:>7.4f} "
+            f"{100 * r['risky_rate']:>6.1f} {100 * r['misclassified']:>5.1f}",
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main()
