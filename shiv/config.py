@@ -156,6 +156,7 @@ class RunConfig:
     demo_horizon: int = SI("${scale.demo_horizon}")
     progress: bool = True
     pictures: bool = True
+    resume: bool = True
     output_dir: str = SI("${hydra:runtime.output_dir}")
 
 

@@ -25,6 +25,7 @@ from shiv.policies import fit_policy
 from shiv.results import RESULTS_FILE, write_csv_atomic
 from shiv.rollout import policy_controller, rollout
 from shiv.run import build_env, collect_demonstrations, parameter_columns
+from shiv.run_identity import config_fingerprint, finished_results
 from shiv.seeding import derive_seed
 from shiv.supervisor import Supervisor, stack_controls
 
@@ -60,6 +61,9 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
     from shiv.kernels import KernelEngine
 
     out = Path(output_dir if output_dir is not None else cfg.output_dir)
+    fingerprint = config_fingerprint(cfg)
+    if cfg.resume and (done := finished_results(out, fingerprint)) is not None:
+        return done
     out.mkdir(parents=True, exist_ok=True)
     seed = int(cfg.seed)
     env = build_env(cfg)
@@ -99,6 +103,7 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
                 "d0_size": len(X0),
                 "rollout_cost": trajectory.cost,
                 "feature_dim": env.feature_dim,
+                "config_hash": fingerprint,
                 **params,
             }
         )

@@ -21,13 +21,22 @@ from shiv.domains.base import ShivEnv
 from shiv.learner import OnlineLearner
 from shiv.results import RESULTS_FILE, plot_run, write_csv_atomic
 from shiv.rollout import rollout
+from shiv.run_identity import config_fingerprint, finished_results
 from shiv.seeding import derive_seed
 from shiv.supervisor import stack_controls
 
 log = logging.getLogger(__name__)
 
 #: Config keys that are run bookkeeping rather than parameters of the experiment.
-_NOT_PARAMETERS = ("output_dir", "progress", "pictures", "sweep", "domain.quick", "scale.")
+_NOT_PARAMETERS = (
+    "output_dir",
+    "progress",
+    "pictures",
+    "resume",
+    "sweep",
+    "domain.quick",
+    "scale.",
+)
 
 
 def build_env(cfg: DictConfig) -> ShivEnv:
@@ -96,6 +105,10 @@ def parameter_columns(cfg: DictConfig) -> dict[str, Any]:
 def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
     """Run one experiment described by ``cfg``; return (and save) its per-iteration results."""
     out = Path(output_dir if output_dir is not None else cfg.output_dir)
+    fingerprint = config_fingerprint(cfg)
+    if cfg.resume and (done := finished_results(out, fingerprint)) is not None:
+        log.info("%s already holds a finished run of this config; not recomputed", out)
+        return done
     out.mkdir(parents=True, exist_ok=True)
     seed = int(cfg.seed)
     started = time.perf_counter()
@@ -135,6 +148,7 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
             "query_rate": h.query_rate,
             "feature_dim": env.feature_dim,
             "wall_time_s": h.wall_time_s,
+            "config_hash": fingerprint,
             **params,
         }
         for h in history

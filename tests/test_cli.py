@@ -88,3 +88,16 @@ def test_other_seed_gives_other_results(shiv_run, tmp_path):
         assert proc.returncode == 0, proc.stderr
         costs.append(pd.read_csv(tmp_path / f"s{seed}" / "results.csv")["cost"].tolist())
     assert costs[0] != costs[1]
+
+
+def test_finished_run_is_not_recomputed_but_a_changed_one_is(shiv_run, tmp_path):
+    args = ("domain=needle", "method=shiv", "scale=quick", "hydra.run.dir=r")
+    assert shiv_run(*args).returncode == 0
+    first = pd.read_csv(tmp_path / "r" / "results.csv")
+    assert shiv_run(*args).returncode == 0
+    again = pd.read_csv(tmp_path / "r" / "results.csv")
+    pd.testing.assert_frame_equal(first, again)  # timings too: the file was not rewritten
+    assert shiv_run(*args, "method.sigma=3").returncode == 0
+    changed = pd.read_csv(tmp_path / "r" / "results.csv")
+    assert changed["config_hash"].iloc[0] != first["config_hash"].iloc[0]
+    assert changed["method.sigma"].iloc[0] == 3.0
