@@ -35,9 +35,9 @@ def rollout(env: GraspingEnv, act, episode_seed: int, horizon: int):
     return np.array(xs), snaps, np.array(us), env.episode_cost()
 
 
-def dagger(seed: int, iterations: int, scaled: bool, horizon: int) -> list[float]:
+def dagger(seed: int, iterations: int, scaled: bool, horizon: int, **env_kwargs) -> list[float]:
     """Per-iteration roll-out costs of DAgger on trial ``seed``."""
-    env = GraspingEnv(trial_seed=seed)
+    env = GraspingEnv(trial_seed=seed, **env_kwargs)
     x, _, u, _ = rollout(env, lambda o: env.demo_action(), 1000 * seed, horizon)
     costs = []
     for k in range(iterations):
@@ -62,9 +62,15 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
     parser.add_argument("--iterations", type=int, default=8)
     parser.add_argument("--horizon", type=int, default=200)
+    parser.add_argument("--scaling", choices=["raw", "standardised", "both"], default="both")
+    parser.add_argument("--env", nargs="*", default=[], help="GraspingEnv kwargs as key=value")
     args = parser.parse_args()
-    for scaled in (False, True):
-        table = [dagger(s, args.iterations, scaled, args.horizon) for s in args.seeds]
+    env_kwargs = {k: float(v) for k, v in (item.split("=") for item in args.env)}
+    modes = {"raw": (False,), "standardised": (True,), "both": (False, True)}[args.scaling]
+    for scaled in modes:
+        table = [
+            dagger(s, args.iterations, scaled, args.horizon, **env_kwargs) for s in args.seeds
+        ]
         name = "standardised" if scaled else "raw"
         for s, costs in zip(args.seeds, table, strict=True):
             print(f"{name:12s} seed {s}: " + " ".join(f"{c:4.0f}" for c in costs))

@@ -104,8 +104,8 @@ class ScriptedReacher:
     pre_grasp: float = 14.0
     corridor: float = 3.0
     clearance: float = 2.0
-    close_depth: float = 1.5
-    close_lateral: float = 2.5
+    close_depth: float = 2.5
+    close_lateral: float = 3.0
 
     def _avoid(self, ee: np.ndarray, goal: np.ndarray, state: PhysicsState) -> np.ndarray:
         """Heading towards ``goal``, turned around the nearest box whose inflated disc blocks it.
@@ -130,20 +130,41 @@ class ScriptedReacher:
             inside = float(np.linalg.norm(rel)) < radius and along > -radius
             ahead = 0.0 < along < dist + 0.5 * radius and abs(across) < radius
             if (inside or ahead) and along < best_along:
-                best, best_along = (rel, radius, across), along
+                best, best_along = (i, rel, radius), along
         if best is None:
             return direction
-        rel, radius, across = best
+        index, rel, radius = best
         d = float(np.linalg.norm(rel))
-        to_goal = goal - (ee + rel)
-        side = float(to_goal[0] * (-rel[1]) - to_goal[1] * (-rel[0]))
-        turn = 1.0 if side > 0 else -1.0
+        turn = self._pass_side(index, ee, goal, state)
         if d <= radius:
             away = -rel / max(d, 1e-9)
             tangent = _rotate(away, -turn * math.pi / 2)
             return _unit(0.7 * tangent + min(1.0, 0.3 + 2.0 * (1.0 - d / radius)) * away)
         half_angle = math.asin(min(radius / d, 1.0))
         return _rotate(_unit(rel), turn * half_angle)
+
+    def _pass_side(
+        self, index: int, ee: np.ndarray, goal: np.ndarray, state: PhysicsState
+    ) -> float:
+        """+1 to pass box ``index`` keeping it on the right, -1 on the left.
+
+        The end-effector keeps to its side of the line from the box to the goal. When it is
+        (nearly) straight behind the box, that side is ill-defined, so it takes the side away
+        from the box's nearest neighbour instead: a fixed choice, no dithering.
+        """
+        centre = state["pos"][index]
+        to_goal = _unit(goal - centre)
+        from_box = ee - centre
+        side = float(to_goal[0] * from_box[1] - to_goal[1] * from_box[0])
+        behind = float(to_goal @ from_box) < 0.0
+        if abs(side) > 0.5 * float(np.linalg.norm(from_box)) or not behind:
+            return 1.0 if side > 0 else -1.0
+        others = [
+            j for j in range(len(self.world.half_sizes)) if j != index and not state["fallen"][j]
+        ]
+        nearest = min(others, key=lambda j: float(np.linalg.norm(state["pos"][j] - centre)))
+        rel = state["pos"][nearest] - centre
+        return -1.0 if float(to_goal[0] * rel[1] - to_goal[1] * rel[0]) > 0 else 1.0
 
     def _caught_obstacle(self, state: PhysicsState) -> float | None:
         """Lateral offset of an obstacle caught in the jaws or pressed on the palm, if any."""

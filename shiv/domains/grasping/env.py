@@ -88,7 +88,7 @@ class GraspingEnv(ShivEnv):
         dt: float = 0.1,
         substeps: int = 8,
         damping: float = 0.05,
-        success_hold: int = 3,
+        success_hold: int = 10,
         noise_std: float = 0.2,
         noise_corr: float = 0.85,
         hesitation_prob: float = 0.03,
