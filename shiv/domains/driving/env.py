@@ -1,0 +1,222 @@
+"""``DrivingEnv``: the paper's driving simulator as a :class:`~shiv.domains.base.ShivEnv`
+(Sec. VI-A.1, Fig. 3, Fig. 6, Table I).
+
+The trial seed fixes the polygonal track; the car drives at unit speed and each of the
+three actions turns it by -15, 0 or +15 degrees. The observation is the HOG vector of a
+bird's-eye RGB frame pyrDown-ed to 125x125; the cost is the number of crashes (times the
+car left the road) in the episode; the supervisor is a depth-limited search through a copy
+of the dynamics that never renders.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+from gymnasium import spaces
+
+from shiv.domains.base import ShivEnv
+from shiv.domains.driving.features import HogFeatures
+from shiv.domains.driving.render import TrackRenderer
+from shiv.domains.driving.simulator import STEER_DEGREES, CarSimulator, CarState
+from shiv.domains.driving.supervisor import SearchSupervisor
+from shiv.domains.driving.track import generate_track
+
+
+class DrivingEnv(ShivEnv):
+    """Keep a car on a random polygonal track from HOG features of a bird's-eye view.
+
+    Parameters
+    ----------
+    trial_seed:
+        Fixes the track (Gaussian samples -> convex hull with 5-7 edges).
+    track_perimeter:
+        Centre-line length in world units; at unit speed a lap takes this many frames
+        (600: the authors' two-lap D0 is 1200 frames).
+    road_width:
+        Width of the road band in world units. The car turns 15 degrees a frame at unit
+        speed (turning radius 3.8), so a road of 6 needs steering to stay on at the sharp
+        corners and, because the heading moves in 15-degree steps, along the straights too.
+    track_points:
+        Gaussian samples per hull attempt.
+    speed:
+        Distance per frame.
+    view, render_size, view_extent:
+        The bird's-eye frame (see :mod:`shiv.domains.driving.render`): car-centred and
+        heading-aligned (``"car"``, default) or the whole track (``"track"``); frame side in
+        pixels (125 * 2**k); width of the car-centred window in world units.
+    hog_win_size, hog_block_size, hog_block_stride, hog_cell_size, hog_nbins, hog_win_stride:
+        OpenCV HOG geometry on the 125x125 frame (default 27,225 features; the authors'
+        32, 16, 8, 8, 9, 8 gives 46,656).
+    search_depth, search_coast, search_centre_weight:
+        The supervisor's look-ahead (see :class:`SearchSupervisor`).
+    start_jitter, start_lateral, start_heading_deg:
+        Half-ranges of the uniform start noise drawn at ``reset``: arc length, sideways
+        offset (world units) and heading (degrees).
+    max_episode_steps:
+        Truncate episodes after this many frames (None: never; the learner sets horizons).
+    render_mode:
+        None or ``"rgb_array"`` (``render()`` returns the bird's-eye frame).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    control_type = "discrete"
+
+    def __init__(
+        self,
+        trial_seed: int = 0,
+        track_perimeter: float = 600.0,
+        road_width: float = 6.0,
+        track_points: int = 10,
+        speed: float = 1.0,
+        view: str = "car",
+        render_size: int = 250,
+        view_extent: float = 30.0,
+        hog_win_size: int = 40,
+        hog_block_size: int = 8,
+        hog_block_stride: int = 8,
+        hog_cell_size: int = 8,
+        hog_nbins: int = 9,
+        hog_win_stride: int = 8,
+        search_depth: int = 2,
+        search_coast: int = 0,
+        search_centre_weight: float = 0.1,
+        start_jitter: float = 5.0,
+        start_lateral: float = 0.5,
+        start_heading_deg: float = 5.0,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if max_episode_steps is not None and max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps must be None or >= 1, got {max_episode_steps}")
+        self.trial_seed = int(trial_seed)
+        self.render_mode = render_mode
+        self.max_episode_steps = max_episode_steps
+        self.start_jitter = float(start_jitter)
+        self.start_lateral = float(start_lateral)
+        self.start_heading = np.radians(float(start_heading_deg))
+        self.track = generate_track(
+            np.random.default_rng(self.trial_seed),
+            perimeter=track_perimeter,
+            width=road_width,
+            n_points=track_points,
+        )
+        self.simulator = CarSimulator(self.track, speed=speed)
+        self.supervisor = SearchSupervisor(
+            self.track,
+            depth=search_depth,
+            coast=search_coast,
+            speed=speed,
+            centre_weight=search_centre_weight,
+        )
+        self.renderer = TrackRenderer(
+            self.track, size=render_size, view=view, view_extent=view_extent
+        )
+        self.features = HogFeatures(
+            render_size=render_size,
+            win_size=hog_win_size,
+            block_size=hog_block_size,
+            block_stride=hog_block_stride,
+            cell_size=hog_cell_size,
+            nbins=hog_nbins,
+            win_stride=hog_win_stride,
+        )
+        self.action_space = spaces.Discrete(len(STEER_DEGREES))
+        self.observation_space = spaces.Box(0.0, 1.0, shape=(self.features.dim,), dtype=np.float32)
+        self.start_s = float(self.track.lengths[0] / 2)
+        self._state = self.simulator.start_state(self.start_s)
+        self._episode_start = self._state
+
+    def _observe(self) -> np.ndarray:
+        return self.features(self.renderer.frame(self._state))
+
+    def _info(self, crashed: bool = False) -> dict[str, Any]:
+        st = self._state
+        return {
+            "crashes": st.crashes,
+            "crashed": crashed,
+            "lap_progress": st.progress,
+            "steps": st.steps,
+        }
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Put the car near the start (middle of the first edge) with small uniform noise."""
+        super().reset(seed=seed)
+        rng = self.np_random
+        self._state = self.simulator.start_state(
+            self.start_s + rng.uniform(-self.start_jitter, self.start_jitter),
+            lateral=rng.uniform(-self.start_lateral, self.start_lateral),
+            heading_offset=rng.uniform(-self.start_heading, self.start_heading),
+        )
+        self._episode_start = self._state
+        return self._observe(), self._info()
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Steer by ``STEER_DEGREES[action]`` and advance; reward -1 on a crash, else 0."""
+        if not self.action_space.contains(action):
+            raise ValueError(f"action must be an int in {{0, 1, 2}}, got {action!r}")
+        self._state, crashed = self.simulator.step(self._state, int(action))
+        truncated = (
+            self.max_episode_steps is not None and self._state.steps >= self.max_episode_steps
+        )
+        return self._observe(), -float(crashed), False, bool(truncated), self._info(crashed)
+
+    def render(self) -> np.ndarray | None:
+        """The bird's-eye RGB frame the observation is computed from (``rgb_array``)."""
+        if self.render_mode == "rgb_array":
+            return self.renderer.frame(self._state)
+        return None
+
+    def expert_action(self) -> int:
+        """The search supervisor's action at the current state (one query)."""
+        st = self._state
+        return self.supervisor.act(st.x, st.y, st.heading, st.s)
+
+    def get_state(self) -> CarState:
+        """Snapshot: pose, arc position, lap progress, crash and step counts."""
+        return self._state
+
+    def set_state(self, state: Any) -> None:
+        """Restore a :meth:`get_state` snapshot (the track is fixed by ``trial_seed``)."""
+        if not isinstance(state, CarState):
+            raise TypeError(
+                f"state must be a CarState from get_state(), got {type(state).__name__}"
+            )
+        self._state = state
+
+    def episode_cost(self) -> float:
+        """Crashes since the last reset (paper Fig. 3's performance measure)."""
+        return float(self._state.crashes - self._episode_start.crashes)
+
+    def observation_frame(self, state: CarState | None = None) -> np.ndarray:
+        """The 125x125 RGB frame the policy's HOG features come from."""
+        st = self._state if state is None else state
+        return self.features.downsample(self.renderer.frame(st))
+
+    def save_rollout_pictures(
+        self, states: Sequence[Any], out_dir: Path, frame_index: int | None = None
+    ) -> list[Path]:
+        """Write ``track.png`` (driven path, crashes marked with red crosses) and
+        ``frame.png`` (the 125x125 frame the policy saw at ``frame_index``, default the
+        middle of the roll-out, enlarged 4x with nearest-neighbour pixels)."""
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        written: list[Path] = []
+        track_png = out / "track.png"
+        cv2.imwrite(str(track_png), cv2.cvtColor(self.renderer.overview(states), cv2.COLOR_RGB2BGR))
+        written.append(track_png)
+        if len(states):
+            i = len(states) // 2 if frame_index is None else int(frame_index)
+            small = self.observation_frame(states[i])
+            big = cv2.resize(small, None, fx=4, fy=4, interpolation=cv2.INTER_NEAREST)
+            frame_png = out / "frame.png"
+            cv2.imwrite(str(frame_png), cv2.cvtColor(big, cv2.COLOR_RGB2BGR))
+            written.append(frame_png)
+        return written

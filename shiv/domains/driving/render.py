@@ -1,0 +1,170 @@
+"""Bird's-eye RGB rendering of the track and the car with OpenCV (fast enough for ~1 ms a frame).
+
+Two views are offered (the paper only says "a 2D bird's eye view"):
+
+- ``"car"`` (default): a window of ``view_extent`` world units centred ahead of the car and
+  rotated so the car always points up. The road's position and direction relative to the
+  car, which is all the steering decision depends on, then map to fixed image regions and
+  gradient orientations, which a *linear* classifier on HOG features can pick up.
+- ``"track"``: the whole track with the car drawn on it. The same situation then looks
+  different at every place on the track, which a linear model on HOG learns far worse.
+
+The road map is drawn once per track; a car-centred frame is one ``cv2.warpAffine`` of it.
+Arrays hold RGB channels.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+
+from shiv.domains.driving.simulator import CarState
+from shiv.domains.driving.track import Track
+
+GRASS = (40, 130, 40)
+ROAD = (105, 105, 105)
+CENTRE_LINE = (235, 215, 60)
+CAR = (220, 30, 30)
+PATH = (40, 90, 230)
+CRASH = (255, 0, 0)
+START = (255, 255, 255)
+VIEWS = ("car", "track")
+_SHIFT = 4
+_SCALE = 1 << _SHIFT
+
+
+def _fixed(points: np.ndarray) -> np.ndarray:
+    """Pixel coordinates as the int32 fixed-point points OpenCV draws with sub-pixel accuracy."""
+    return np.round(np.asarray(points) * _SCALE).astype(np.int32)
+
+
+class TrackRenderer:
+    """Draws frames of one track.
+
+    Parameters
+    ----------
+    track:
+        The road.
+    size:
+        Side of the square frame in pixels.
+    view:
+        ``"car"`` or ``"track"`` (module docstring).
+    view_extent:
+        Side of the car-centred window in world units (``"car"`` view only).
+    car_position:
+        Where the car sits in the car-centred window, as a fraction of the frame height from
+        the top (0.75: three quarters of the window lie ahead of the car).
+    car_length:
+        Length of the drawn car in world units (its width is 0.6 of that).
+    """
+
+    def __init__(
+        self,
+        track: Track,
+        size: int = 250,
+        view: str = "car",
+        view_extent: float = 30.0,
+        car_position: float = 0.75,
+        car_length: float = 2.0,
+    ) -> None:
+        if view not in VIEWS:
+            raise ValueError(f"view must be one of {VIEWS}, got {view!r}")
+        if size < 16:
+            raise ValueError(f"size must be >= 16 pixels, got {size}")
+        if not view_extent > 0:
+            raise ValueError(f"view_extent must be > 0, got {view_extent}")
+        if not 0.0 < car_position < 1.0:
+            raise ValueError(f"car_position must be in (0, 1), got {car_position}")
+        self.track = track
+        self.size = int(size)
+        self.view = view
+        self.car_length = float(car_length)
+        self.car_pixel = np.array([size / 2.0, car_position * size])
+        if view == "car":
+            self.ppu = size / float(view_extent)
+            lo, hi = track.bounds(margin=2.0)
+            self.origin = lo
+            shape = np.ceil((hi - lo) * self.ppu).astype(int) + 1
+            self._map = self._draw_road(int(shape[0]), int(shape[1]), self.ppu, lo)
+        else:
+            self._map, self.ppu, self.origin = self._fit(size)
+
+    def _fit(self, size: int) -> tuple[np.ndarray, float, np.ndarray]:
+        """The whole track drawn into a ``size`` x ``size`` frame, its scale and origin."""
+        lo, hi = self.track.bounds(margin=2.0)
+        ppu = size / float((hi - lo).max())
+        origin = (lo + hi) / 2 - size / (2 * ppu)
+        return self._draw_road(size, size, ppu, origin), ppu, origin
+
+    def _draw_road(self, width: int, height: int, ppu: float, origin: np.ndarray) -> np.ndarray:
+        """Grass with the road band (round-capped thick polyline = distance band) on it."""
+        img = np.empty((height, width, 3), np.uint8)
+        img[:] = GRASS
+        pts = _fixed((self.track.vertices - origin) * ppu)
+        thickness = max(1, int(round(self.track.width * ppu)))
+        cv2.polylines(img, [pts], True, ROAD, thickness, cv2.LINE_AA, _SHIFT)
+        line = max(1, int(round(0.15 * ppu)))
+        cv2.polylines(img, [pts], True, CENTRE_LINE, line, cv2.LINE_AA, _SHIFT)
+        return img
+
+    def _car_polygon(self, centre: np.ndarray, heading: float, ppu: float) -> np.ndarray:
+        """Triangle of the car, nose along ``heading`` (radians, image coordinates)."""
+        fwd = np.array([np.cos(heading), np.sin(heading)])
+        side = np.array([-fwd[1], fwd[0]])
+        half = 0.5 * self.car_length * ppu
+        nose = centre + half * fwd
+        rear = centre - half * fwd
+        return np.array([nose, rear + 0.6 * half * side, rear - 0.6 * half * side])
+
+    def frame(self, state: CarState) -> np.ndarray:
+        """The ``size`` x ``size`` RGB frame of ``state`` in the configured view."""
+        if self.view == "track":
+            img = self._map.copy()
+            centre = (np.array([state.x, state.y]) - self.origin) * self.ppu
+            tri = self._car_polygon(centre, state.heading, self.ppu)
+            cv2.fillPoly(img, [_fixed(tri)], CAR, cv2.LINE_AA, _SHIFT)
+            return img
+        h = np.array([np.cos(state.heading), np.sin(state.heading)])
+        r = np.array([-h[1], h[0]])
+        car_map = (np.array([state.x, state.y]) - self.origin) * self.ppu
+        linear = np.column_stack([r, -h])
+        offset = car_map - linear @ self.car_pixel
+        inverse = np.column_stack([linear, offset])
+        img = cv2.warpAffine(
+            self._map,
+            inverse,
+            (self.size, self.size),
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+            borderMode=cv2.BORDER_CONSTANT,
+            borderValue=GRASS,
+        )
+        tri = self._car_polygon(self.car_pixel, -np.pi / 2, self.ppu)
+        cv2.fillPoly(img, [_fixed(tri)], CAR, cv2.LINE_AA, _SHIFT)
+        return img
+
+    def overview(self, states: Sequence[CarState], size: int = 800) -> np.ndarray:
+        """Whole-track picture with the driven path, crash points and the start marked."""
+        img, ppu, origin = self._fit(size)
+        if len(states) == 0:
+            return img
+        xy = np.array([[s.x, s.y] for s in states])
+        crashes = np.array([s.crashes for s in states])
+        starts = np.flatnonzero(np.diff(crashes, prepend=crashes[0]) != 0)
+        pieces = np.split(np.arange(len(states)), starts)
+        for piece in pieces:
+            if len(piece) >= 2:
+                pts = _fixed((xy[piece] - origin) * ppu)
+                cv2.polylines(img, [pts], False, PATH, 2, cv2.LINE_AA, _SHIFT)
+        for i in starts:
+            if states[i].last_crash is not None:
+                cx, cy = (np.array(states[i].last_crash) - origin) * ppu
+                c = (int(round(cx)), int(round(cy)))
+                cv2.drawMarker(img, c, CRASH, cv2.MARKER_TILTED_CROSS, 16, 3, cv2.LINE_AA)
+        start = (xy[0] - origin) * ppu
+        cv2.circle(img, (int(round(start[0])), int(round(start[1]))), 6, START, -1, cv2.LINE_AA)
+        text = f"frames {len(states)}  crashes {crashes[-1] - crashes[0]}  "
+        text += f"laps {states[-1].progress - states[0].progress:.2f}"
+        cv2.putText(img, text, (10, 28), cv2.FONT_HERSHEY_SIMPLEX, 0.8, START, 2, cv2.LINE_AA)
+        return img

@@ -1,0 +1,159 @@
+"""Tests of the driving domain (paper Sec. VI-A.1)."""
+
+from __future__ import annotations
+
+import pickle
+import warnings
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from shiv.domains.driving import DrivingEnv
+from shiv.domains.driving.features import HogFeatures
+from shiv.domains.driving.simulator import CarSimulator
+from shiv.domains.driving.track import convex_hull, generate_track
+
+
+@pytest.fixture(scope="module")
+def env() -> DrivingEnv:
+    return DrivingEnv(trial_seed=3, render_mode="rgb_array")
+
+
+def drive(env: DrivingEnv, policy, frames: int, seed: int) -> tuple[list, list]:
+    obs, _ = env.reset(seed=seed)
+    observations, states = [obs], [env.get_state()]
+    for _ in range(frames):
+        obs, *_ = env.step(policy())
+        observations.append(obs)
+        states.append(env.get_state())
+    return observations, states
+
+
+def test_check_env(env: DrivingEnv) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(env)
+    assert env.control_type == "discrete"
+    assert env.action_space.n == 3
+    assert env.render().shape == (250, 250, 3)
+
+
+def test_convex_hull_drops_interior_and_collinear_points() -> None:
+    pts = np.array([[0, 0], [2, 0], [1, 0], [2, 2], [0, 2], [1, 1]], dtype=float)
+    hull = convex_hull(pts)
+    assert {tuple(p) for p in hull} == {(0, 0), (2, 0), (2, 2), (0, 2)}
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_tracks_have_five_to_seven_edges(seed: int) -> None:
+    track = generate_track(np.random.default_rng(seed))
+    assert 5 <= track.n_edges <= 7
+    assert track.perimeter == pytest.approx(600.0)
+
+
+def test_track_is_fixed_by_trial_seed() -> None:
+    a, b, c = DrivingEnv(trial_seed=7), DrivingEnv(trial_seed=7), DrivingEnv(trial_seed=8)
+    np.testing.assert_array_equal(a.track.vertices, b.track.vertices)
+    assert a.track.vertices.shape != c.track.vertices.shape or not np.allclose(
+        a.track.vertices, c.track.vertices
+    )
+
+
+def test_crash_is_counted_and_car_put_back_on_road(env: DrivingEnv) -> None:
+    env.reset(seed=0)
+    crashed_at = None
+    for t in range(200):
+        _, reward, terminated, _, info = env.step(0)
+        assert not terminated
+        if info["crashed"]:
+            crashed_at = t
+            break
+    assert crashed_at is not None, "turning left all the time must leave the road"
+    assert reward == -1.0 and info["crashes"] == 1 and env.episode_cost() == 1.0
+    st = env.get_state()
+    proj = env.track.project(np.array([st.x, st.y]))
+    assert proj.distance[0] < 1e-9, "put back on the centre line"
+    assert abs(np.angle(np.exp(1j * (st.heading - env.track.headings[proj.segment[0]])))) < 1e-9
+    env.reset(seed=0)
+    assert env.episode_cost() == 0.0
+
+
+def test_lap_progress_counts_laps(env: DrivingEnv) -> None:
+    _, states = drive(env, env.expert_action, 300, seed=0)
+    assert 0.4 < states[-1].progress < 0.6
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "dim"),
+    [
+        ({}, 27_225),
+        (dict(win_size=32, block_size=16, block_stride=8, cell_size=8, nbins=9), 46_656),
+    ],
+)
+def test_hog_dimension(kwargs: dict, dim: int) -> None:
+    hog = HogFeatures(render_size=250, **kwargs)
+    frame = np.random.default_rng(0).integers(0, 256, (250, 250, 3), dtype=np.uint8)
+    assert hog.dim == dim
+    assert hog(frame).shape == (dim,)
+
+
+def test_authors_hog_setting_through_env() -> None:
+    env = DrivingEnv(trial_seed=0, hog_win_size=32, hog_block_size=16)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (46_656,) and env.feature_dim == 46_656
+
+
+def test_bad_arguments_are_rejected() -> None:
+    with pytest.raises(ValueError, match="render_size"):
+        HogFeatures(render_size=200)
+    with pytest.raises(ValueError, match="view"):
+        DrivingEnv(trial_seed=0, view="side")
+    with pytest.raises(ValueError, match="action"):
+        DrivingEnv(trial_seed=0).step(3)
+
+
+def test_same_seeds_same_observations_and_cost() -> None:
+    runs = []
+    for _ in range(2):
+        env = DrivingEnv(trial_seed=5)
+        obs, states = drive(env, env.expert_action, 60, seed=11)
+        runs.append((np.array(obs), env.episode_cost(), states[-1]))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    assert runs[0][1] == runs[1][1] and runs[0][2] == runs[1][2]
+
+
+def test_supervisor_beats_constant_action() -> None:
+    env = DrivingEnv(trial_seed=1)
+    drive(env, env.expert_action, 700, seed=0)
+    expert = env.episode_cost()
+    drive(env, lambda: 1, 700, seed=0)
+    straight = env.episode_cost()
+    assert expert <= 3 and straight >= 5 * max(expert, 1)
+
+
+def test_state_round_trip(env: DrivingEnv) -> None:
+    obs_list, states = drive(env, env.expert_action, 30, seed=2)
+    snap = pickle.loads(pickle.dumps(states[10]))
+    env.set_state(snap)
+    assert env.get_state() == states[10]
+    obs, *_ = env.step(env.expert_action())
+    np.testing.assert_array_equal(obs, obs_list[11])
+    with pytest.raises(TypeError, match="state"):
+        env.set_state({"x": 0})
+
+
+def test_save_rollout_pictures(env: DrivingEnv, tmp_path) -> None:
+    _, states = drive(env, lambda: 1, 120, seed=0)
+    paths = env.save_rollout_pictures(states, tmp_path)
+    assert [p.name for p in paths] == ["track.png", "frame.png"]
+    assert all(p.stat().st_size > 0 for p in paths)
+
+
+def test_simulator_unit_speed() -> None:
+    track = generate_track(np.random.default_rng(0))
+    sim = CarSimulator(track)
+    st = sim.start_state(10.0)
+    nxt, crashed = sim.step(st, 1)
+    assert not crashed
+    assert np.hypot(nxt.x - st.x, nxt.y - st.y) == pytest.approx(1.0)
