@@ -104,9 +104,9 @@ def test_query_cache_is_bounded(small):
     engine = KernelEngine(query_cache_rows=10).fit(small[:50])
     for start in range(50, 110, 6):
         engine.query_sqdist(small[start : start + 6])
-    assert sum(len(b.row_digests) for b in engine._cache.values()) <= 10
+    assert sum(len(b.row_keys) for b in engine._cache.values()) <= 10
     assert engine.nbytes == (
-        engine.transform(small[:50]).nbytes + 50 * 8 + 50 * 50 * 8 + 6 * 50 * 8 + 6 * 16
+        engine.transform(small[:50]).nbytes + 50 * 8 + 50 * 50 * 8 + 6 * 50 * 8 + 6 * 8 + 6 * 8
     )
 
 
@@ -210,3 +210,16 @@ def test_solver_tol_is_sklearn_default_when_nu_n_at_least_one():
     assert solver_tol(0.1, 300) == 1e-3
     assert solver_tol(1e-3, 1000) == 1e-3
     assert solver_tol(1e-3, 1) == pytest.approx(1e-6)
+
+
+def test_scored_rows_appended_after_other_growth_are_recomputed_correctly(small):
+    engine = KernelEngine().fit(small[:50])
+    Q = small[100:110] * 0.9
+    engine.query_sqdist(Q)
+    engine.fit(small[:90])
+    grown = np.vstack([small[:90], Q[:4]])
+    engine.fit(grown)
+    assert engine.stats_["train_rows_reused"] == 0
+    Z = engine.transform(grown)
+    np.testing.assert_allclose(engine.sqdist_, brute_sqdist(Z, Z), atol=1e-9)
+    assert engine.capacity >= engine.n_rows

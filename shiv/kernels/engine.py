@@ -12,7 +12,6 @@ only the new rows.
 
 from __future__ import annotations
 
-import hashlib
 import warnings
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -23,6 +22,8 @@ from shiv.kernels.standardise import fit_standardisation, standardise
 
 _ALLOWED_DTYPES = (np.dtype(np.float64), np.dtype(np.float32))
 _PREFIX_CHECK_CHUNK = 512
+_MIN_HEADROOM = 4096
+_GROWTH = 1.5
 
 
 class KernelEngineReset(UserWarning):
@@ -31,19 +32,23 @@ class KernelEngineReset(UserWarning):
 
 @dataclass
 class _QueryBatch:
-    """Squared distances of one scored batch to the first ``sqdist.shape[1]`` held rows."""
+    """Squared distances of one scored batch to the first ``sqdist.shape[1]`` held rows.
 
-    row_digests: list[bytes]
+    Rows are recognised by Python's 64-bit hash of their standardised bytes, confirmed by
+    their squared norm, so a false match needs a hash collision and equal norms.
+    """
+
+    row_keys: tuple[int, ...]
+    sqnorms: np.ndarray
     sqdist: np.ndarray
 
 
-def _row_digest(row: np.ndarray) -> bytes:
-    return hashlib.blake2b(row.tobytes(), digest_size=16).digest()
+def _row_keys(Z: np.ndarray) -> tuple[int, ...]:
+    return tuple(hash(Z[i].tobytes()) for i in range(Z.shape[0]))
 
 
-def _batch_digest(Z: np.ndarray) -> bytes:
-    header = f"{Z.shape}{Z.dtype.str}".encode()
-    return hashlib.blake2b(header + Z.tobytes(), digest_size=16).digest()
+def _same_norms(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and bool(np.allclose(a, b, rtol=1e-12, atol=0.0))
 
 
 def _squared_norms(Z: np.ndarray) -> np.ndarray:
@@ -117,11 +122,13 @@ class KernelEngine:
 
     Memory (what is held; ``nbytes`` reports it): the standardised rows (n x d), their
     squared norms (n), the squared-distance matrix (n x n) and the query cache
-    (<= ``query_cache_rows`` x n distances plus a 16-byte digest per row), all in ``dtype``.
+    (<= ``query_cache_rows`` x n distances plus a hash and a norm per row), all in ``dtype``.
     Paper scale, float64, n = 5,500, d = 27,926: rows 1.23 GB, distances 242 MB, cache at
-    most 180 MB (float32: half). Transient peaks: growing D briefly holds the old and the
-    new arrays (2 x rows + 2 x distances); fitting a one-class SVM on m rows builds an
-    m x m float64 Gram matrix (the solver's input).
+    most 180 MB (float32: half). The buffers are allocated with headroom (first fit:
+    max(2 n0, n0 + 4096) rows, then x1.5 when full) so that growing D copies rarely;
+    the unused part is reserved address space that is never written, hence not resident.
+    Transient peaks: a reallocation briefly holds old and new buffers; fitting a one-class
+    SVM on m rows builds an m x m float64 Gram matrix (the solver's input).
     """
 
     def __init__(self, dtype: str = "float64", query_cache_rows: int = 4096) -> None:
@@ -172,7 +179,8 @@ class KernelEngine:
         if self._Z is None:
             return 0
         cached = sum(
-            batch.sqdist.nbytes + 16 * len(batch.row_digests) for batch in self._cache.values()
+            batch.sqdist.nbytes + batch.sqnorms.nbytes + 8 * len(batch.row_keys)
+            for batch in self._cache.values()
         )
         return self._Z.nbytes + self._sq.nbytes + self._D2.nbytes + cached
 
@@ -200,22 +208,23 @@ class KernelEngine:
         """Squared distances (m, n_rows) of the standardised rows of ``X`` to every held row.
 
         Results are cached per batch (see ``query_cache_rows``): scoring the same batch again
-        costs only a digest, and after D grew only the new columns are computed.
+        costs only hashing it, and after D grew only the new columns are computed.
         """
         self._require_fitted()
         Zq = self.transform(X)
-        key = _batch_digest(Zq)
+        sq_q = _squared_norms(Zq)
+        key = _row_keys(Zq)
         batch = self._cache.get(key)
-        if batch is None:
-            sqdist = _cross_sqdist(Zq, _squared_norms(Zq), self._Z, self._sq)
+        if batch is None or not _same_norms(batch.sqnorms, sq_q):
+            sqdist = _cross_sqdist(Zq, sq_q, self._Z, self._sq)
             self.stats_["query_rows_computed"] += Zq.shape[0]
-            self._remember(key, Zq, sqdist)
+            self._remember(key, sq_q, sqdist)
         else:
             self._cache.move_to_end(key)
             self.stats_["query_rows_reused"] += Zq.shape[0]
             done = batch.sqdist.shape[1]
             if done < self.n_rows:
-                extra = _cross_sqdist(Zq, _squared_norms(Zq), self._Z[done:], self._sq[done:])
+                extra = _cross_sqdist(Zq, sq_q, self._Z[done:], self._sq[done:])
                 batch.sqdist = np.hstack([batch.sqdist, extra])
             sqdist = batch.sqdist
         view = sqdist[:, : self.n_rows]
@@ -240,14 +249,27 @@ class KernelEngine:
             raise ValueError(f"query_cache_rows={cache_rows!r} must be an integer >= 0")
         return dtype
 
+    @property
+    def _Z(self) -> np.ndarray | None:
+        return None if self._Zbuf is None else self._Zbuf[: self._n]
+
+    @property
+    def _sq(self) -> np.ndarray:
+        return self._sqbuf[: self._n]
+
+    @property
+    def _D2(self) -> np.ndarray:
+        return self._D2buf[: self._n, : self._n]
+
     def _clear(self) -> None:
-        self._Z: np.ndarray | None = None
-        self._sq = np.empty(0)
-        self._D2 = np.empty((0, 0))
+        self._n = 0
+        self._Zbuf: np.ndarray | None = None
+        self._sqbuf = np.empty(0)
+        self._D2buf = np.empty((0, 0))
         self._mean = np.empty(0)
         self._scale = np.empty(0)
-        self._cache: OrderedDict[bytes, _QueryBatch] = OrderedDict()
-        self._row_index: dict[bytes, tuple[bytes, int]] = {}
+        self._cache: OrderedDict[tuple[int, ...], _QueryBatch] = OrderedDict()
+        self._row_index: dict[int, tuple[tuple[int, ...], int]] = {}
         self.stats_ = {
             "train_rows_computed": 0,
             "train_rows_reused": 0,
@@ -267,11 +289,40 @@ class KernelEngine:
         self._clear()
         self.generation_ += 1
         self._mean, self._scale = fit_standardisation(X)
-        Z = standardise(X, self._mean, self._scale, self._np_dtype)
-        self._sq = _squared_norms(Z)
-        self._D2 = _self_sqdist(Z, self._sq)
-        self._Z = Z
-        self.stats_["train_rows_computed"] += Z.shape[0]
+        n = X.shape[0]
+        self._reserve(max(2 * n, n + _MIN_HEADROOM), X.shape[1])
+        for start in range(0, n, _PREFIX_CHECK_CHUNK):
+            stop = min(start + _PREFIX_CHECK_CHUNK, n)
+            self._Zbuf[start:stop] = standardise(
+                X[start:stop], self._mean, self._scale, self._np_dtype
+            )
+        self._n = n
+        Z = self._Z
+        self._sqbuf[:n] = _squared_norms(Z)
+        self._D2buf[:n, :n] = _self_sqdist(Z, self._sq)
+        self.stats_["train_rows_computed"] += n
+
+    def _reserve(self, capacity: int, d: int) -> None:
+        """Make room for ``capacity`` rows, keeping the held ones.
+
+        The buffers grow geometrically, so appending a few hundred rows per iteration does not
+        copy all of D each time; pages beyond the held rows are never written, so the operating
+        system does not back them with memory.
+        """
+        n = self._n
+        Zbuf = np.empty((capacity, d), dtype=self._np_dtype)
+        sqbuf = np.empty(capacity, dtype=self._np_dtype)
+        D2buf = np.empty((capacity, capacity), dtype=self._np_dtype)
+        if n:
+            Zbuf[:n] = self._Z
+            sqbuf[:n] = self._sq
+            D2buf[:n, :n] = self._D2
+        self._Zbuf, self._sqbuf, self._D2buf = Zbuf, sqbuf, D2buf
+
+    @property
+    def capacity(self) -> int:
+        """Rows the buffers can hold before they are reallocated."""
+        return 0 if self._Zbuf is None else self._Zbuf.shape[0]
 
     def _holds_prefix(self, X: np.ndarray) -> bool:
         n = min(X.shape[0], self.n_rows)
@@ -288,43 +339,45 @@ class KernelEngine:
         sq_new = _squared_norms(Z_new)
         cross = np.empty((m, n), dtype=self._np_dtype)
         missing = np.ones(m, dtype=bool)
-        for i in range(m):
-            hit = self._row_index.get(_row_digest(Z_new[i]))
+        for i, row_key in enumerate(_row_keys(Z_new)):
+            hit = self._row_index.get(row_key)
             if hit is None:
                 continue
-            batch = self._cache[hit[0]]
-            if batch.sqdist.shape[1] >= n:
-                cross[i] = batch.sqdist[hit[1], :n]
+            batch, j = self._cache[hit[0]], hit[1]
+            if batch.sqdist.shape[1] >= n and _same_norms(
+                batch.sqnorms[j : j + 1], sq_new[i : i + 1]
+            ):
+                cross[i] = batch.sqdist[j, :n]
                 missing[i] = False
         if missing.any():
             cross[missing] = _cross_sqdist(Z_new[missing], sq_new[missing], self._Z, self._sq)
-        D2 = np.empty((n + m, n + m), dtype=self._np_dtype)
-        D2[:n, :n] = self._D2
-        D2[n:, :n] = cross
-        D2[:n, n:] = cross.T
-        D2[n:, n:] = _self_sqdist(Z_new, sq_new)
-        self._D2 = D2
-        self._Z = np.concatenate([self._Z, Z_new])
-        self._sq = np.concatenate([self._sq, sq_new])
+        if n + m > self.capacity:
+            self._reserve(max(n + m, int(_GROWTH * self.capacity)), Z_new.shape[1])
+        self._Zbuf[n : n + m] = Z_new
+        self._sqbuf[n : n + m] = sq_new
+        self._D2buf[n : n + m, :n] = cross
+        self._D2buf[:n, n : n + m] = cross.T
+        self._D2buf[n : n + m, n : n + m] = _self_sqdist(Z_new, sq_new)
+        self._n = n + m
         self.stats_["train_rows_computed"] += int(missing.sum())
         self.stats_["train_rows_reused"] += int(m - missing.sum())
 
-    def _remember(self, key: bytes, Zq: np.ndarray, sqdist: np.ndarray) -> None:
-        m = Zq.shape[0]
+    def _remember(self, key: tuple[int, ...], sq_q: np.ndarray, sqdist: np.ndarray) -> None:
+        m = sq_q.shape[0]
         if m > self.query_cache_rows:
             return
+        self._cache.pop(key, None)
         while self._cache and self._cached_rows() + m > self.query_cache_rows:
             old_key, old = self._cache.popitem(last=False)
-            for digest in old.row_digests:
-                if self._row_index.get(digest, (None,))[0] == old_key:
-                    del self._row_index[digest]
-        digests = [_row_digest(Zq[i]) for i in range(m)]
-        self._cache[key] = _QueryBatch(row_digests=digests, sqdist=sqdist)
-        for i, digest in enumerate(digests):
-            self._row_index[digest] = (key, i)
+            for row_key in old.row_keys:
+                if self._row_index.get(row_key, (None,))[0] == old_key:
+                    del self._row_index[row_key]
+        self._cache[key] = _QueryBatch(row_keys=key, sqnorms=sq_q, sqdist=sqdist)
+        for i, row_key in enumerate(key):
+            self._row_index[row_key] = (key, i)
 
     def _cached_rows(self) -> int:
-        return sum(len(batch.row_digests) for batch in self._cache.values())
+        return sum(len(batch.row_keys) for batch in self._cache.values())
 
     def _require_fitted(self) -> None:
         if self._Z is None:
