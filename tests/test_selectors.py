@@ -179,6 +179,7 @@ def test_shiv_continuous_policy_uses_median_l2_error():
         ({"nu": 1.5}, "nu"),
         ({"nu_r": 0}, "nu_r"),
         ({"eps": -0.1}, "eps"),
+        ({"eps": "big"}, "eps"),
     ],
 )
 def test_shiv_parameter_validation(params, match):

@@ -35,8 +35,10 @@ class QueryByCommittee(QuerySelector):
     between the members' predicted control vectors, exceeds eps, the median training L2
     error ||pi(x_i) - u_i|| of the policy itself (the SHIV default eps, SPEC).
 
-    ``random_state`` (None, an int or a ``numpy.random.Generator``) seeds the subsets via
-    ``numpy.random.default_rng``; a Generator is advanced by each fit.
+    ``random_state`` (None, an int or a ``numpy.random.Generator``) seeds, via
+    ``numpy.random.default_rng``, the subsets and, for members with a ``random_state``
+    parameter (e.g. LinearSVC), their seeds, so no member falls back on numpy's global
+    state; a Generator is advanced by each fit.
     """
 
     def __init__(self, n_members: int = 3, subsample: float = 0.8, random_state=None) -> None:
@@ -69,7 +71,7 @@ class QueryByCommittee(QuerySelector):
         self.subsets_ = [
             np.sort(rng.choice(n, size=size, replace=False)) for _ in range(self.n_members)
         ]
-        self.members_ = [self._fit_member(policy, X[rows], U[rows]) for rows in self.subsets_]
+        self.members_ = [self._fit_member(policy, X[rows], U[rows], rng) for rows in self.subsets_]
         self.n_features_in_ = X.shape[1]
         return self
 
@@ -92,9 +94,14 @@ class QueryByCommittee(QuerySelector):
         """True where the members disagree (classifiers) or spread > eps_ (regressors)."""
         return self.spread(X) > self.eps_
 
-    def _fit_member(self, policy: BaseEstimator, X: np.ndarray, U: np.ndarray):
+    def _fit_member(
+        self, policy: BaseEstimator, X: np.ndarray, U: np.ndarray, rng: np.random.Generator
+    ):
         if self.classifier_:
             labels = np.unique(U)
             if labels.size == 1:
                 return _ConstantClassifier(labels[0])
-        return clone(policy).fit(X, U)
+        member = clone(policy)
+        if "random_state" in member.get_params(deep=False):
+            member.set_params(random_state=int(rng.integers(2**31 - 1)))
+        return member.fit(X, U)

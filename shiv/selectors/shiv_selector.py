@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 from sklearn.base import BaseEstimator, is_classifier
 
@@ -71,7 +73,10 @@ class SHIV(KernelSelector):
         nu = check_fraction("nu", self.nu)
         nu_r = check_fraction("nu_r", self.nu_r)
         if self.eps is not None and (
-            isinstance(self.eps, bool) or not np.isfinite(self.eps) or self.eps < 0
+            isinstance(self.eps, bool)
+            or not isinstance(self.eps, numbers.Real)
+            or not np.isfinite(self.eps)
+            or self.eps < 0
         ):
             raise ValueError(f"eps must be None or a finite number >= 0, got {self.eps!r}")
         X, U = check_training_data(X, U, policy)
