@@ -61,8 +61,15 @@ class NeedleEnv(ShivEnv):
     demo_horizon:
         Steps of one demonstration (paper: about 80; 3 demos give |D0| = 240).
     control_magnitude:
-        ||c_bar_D||, the mean control magnitude of the demonstrations: the demonstrator's
-        nominal step size and the expert's fixed step length (paper Sec. VI-A.3).
+        ||c_bar_D||: the expert's step length, the mean control magnitude of the
+        demonstrations (paper Sec. VI-A.3). The default 0.042 is the mean ||u|| (0.0417) of the
+        synthetic demonstrations (3 x 80 steps) with the default demonstrator settings.
+    demo_speed:
+        The demonstrator's nominal cruising step (twist norm per step).
+    approach_radius:
+        Twist norm below which expert and demonstrator slow down in proportion to the
+        remaining error, so that they settle on the goal instead of chattering around it
+        with a fixed step (near the goal the expert is u = c * control_magnitude / radius).
     start_distance, start_rotation_deg:
         Offset of the nominal start P0 from the goal P_G (cm, degrees).
     trial_start_variance:
@@ -73,10 +80,9 @@ class NeedleEnv(ShivEnv):
         Standard deviations of the process noise added to each control (cm, rad).
     label_noise_std:
         Std of the zero-mean noise on the supervisor's labels (paper Sec. V, u ~ pi(x) + eps).
-    demo_noise, demo_noise_correlation, demo_speed_jitter, demo_overshoot:
+    demo_noise, demo_noise_correlation, demo_speed_jitter:
         The demonstrator's low-pass direction noise (relative to its step), its AR(1)
-        correlation per step, the relative spread of its speed, and the gain (> 1: slight
-        overshoot) with which it closes the last gap to the goal.
+        correlation per step, and the relative spread of its speed.
     max_control:
         Bound of every control component: the action space is [-max_control, max_control]^6.
     workspace_radius:
@@ -89,16 +95,16 @@ class NeedleEnv(ShivEnv):
     def __init__(
         self,
         trial_seed: int = 0,
-        horizon: int = 100,
+        horizon: int = 120,
         demo_horizon: int = 80,
-        control_magnitude: float = 0.043,
+        control_magnitude: float = 0.042,
         demo_speed: float = 0.05,
         start_distance: float = 3.0,
         start_rotation_deg: float = 30.0,
         trial_start_variance: float = 0.1,
         episode_start_std: float = 0.02,
-        noise_translation: float = 0.003,
-        noise_rotation: float = 0.001,
+        noise_translation: float = 0.02,
+        noise_rotation: float = 0.005,
         label_noise_std: float = 0.002,
         demo_noise: float = 0.3,
         demo_noise_correlation: float = 0.9,
@@ -233,9 +239,10 @@ class NeedleEnv(ShivEnv):
         """The supervisor: step of length ||c_bar_D|| along c = log(P^-1 P_G), plus noise.
 
         Paper Sec. VI-A.3 normalises c to the demonstrations' mean control magnitude; the
-        step is min(||c||, control_magnitude) so the expert lands on the goal instead of
-        oscillating around it. Label noise (paper Sec. V) is drawn from a generator keyed
-        by (episode, step): re-querying a restored snapshot gives the same label.
+        step is control_magnitude * min(1, ||c|| / approach_radius), so the expert settles
+        on the goal instead of oscillating around it with a fixed step. Label noise (paper
+        Sec. V) is drawn from a generator keyed by (episode, step): re-querying a restored
+        snapshot gives the same label.
         """
         c = self.goal_twist()
         norm = float(np.linalg.norm(c))
@@ -247,11 +254,13 @@ class NeedleEnv(ShivEnv):
     def demo_action(self) -> np.ndarray:
         """A synthetic, human-like demonstration control (stand-in for Dr. Boyd's data).
 
-        Heads along c = log(P^-1 P_G) with a speed that drifts around control_magnitude
-        (relative spread demo_speed_jitter), a smooth AR(1) wobble of the direction
-        (demo_noise relative to the step), and closes the last gap with gain
-        demo_overshoot, i.e. slightly overshoots and corrects. Reaches the goal from the
-        nominal start in about 80 steps with the default parameters.
+        Heads along c = log(P^-1 P_G) with a speed that drifts around demo_speed (relative
+        spread demo_speed_jitter, itself a smooth AR(1) process), a smooth AR(1) wobble of
+        the direction (demo_noise relative to the step) that makes it drift off the
+        geodesic, overshoot a little and correct, and a proportional slow-down within
+        approach_radius. The wobble's state evolves in :meth:`step` and is part of the
+        snapshot, so the demonstrator is a deterministic function of the snapshot. From the
+        nominal start it reaches the goal in about 65-80 steps with the default settings.
         """
         c = self.goal_twist()
         norm = float(np.linalg.norm(c))

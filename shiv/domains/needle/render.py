@@ -25,6 +25,8 @@ def save_tip_path(path: np.ndarray, goal: np.ndarray, out_file: Path) -> Path:
     ax3.scatter(*path[0], color="tab:green", s=40, label="start")
     ax3.scatter(*goal, color="tab:red", marker="*", s=120, label="goal")
     ax3.scatter(*path[-1], color="black", marker="x", s=50, label="final")
+    extent = np.ptp(np.vstack([path, goal]), axis=0)
+    ax3.set_box_aspect(np.maximum(extent, 0.05 * extent.max() + 1e-9))
     ax3.set_xlabel("x [cm]")
     ax3.set_ylabel("y [cm]")
     ax3.set_zlabel("z [cm]")
