@@ -13,8 +13,11 @@ Conventions (fixed throughout the domain):
 * Controls act in the needle's *body* frame: ``P <- P exp(u + w_t)`` with small Gaussian
   process noise ``w_t``.
 * Hence the expert's error transform is ``C = P^-1 P_G`` (so that ``P exp(log C) = P_G``).
-  The paper writes ``C = P P_G^-1``; that is the spatial-frame error with the opposite sign
-  and would not converge under body-frame controls, so the body-frame order is used.
+  The paper writes ``C = P P_G^-1``; with spatial-frame controls ``P <- exp(u) P`` that is
+  the inverse of the error ``P_G P^-1``, so a step along its log moves away from the goal
+  (one would step along ``-log C``). With body-frame controls the matching error is
+  ``P^-1 P_G``, used here; the step direction is checked by the tests (the expert
+  converges).
 """
 
 from __future__ import annotations
@@ -146,7 +149,6 @@ class NeedleEnv(ShivEnv):
 
         self.goal_pose = se3.exp(np.concatenate([np.zeros(3), GOAL_ROTATION_VECTOR]))
         self.goal_pose[:3, 3] = GOAL_TRANSLATION
-        self._goal_inverse = se3.inverse(self.goal_pose)
         self.nominal_start_pose = self._nominal_start()
         trial_rng = np.random.default_rng(self.trial_seed)
         self.trial_start_pose = self.nominal_start_pose.copy()
