@@ -5,7 +5,8 @@ joints and a parallel-jaw gripper) driven by end-effector velocity through a
 Jacobian-transpose controller. Control u = (vx, vy, close) in [-1, 1]^2 x [0, 1]; close >= 0.5
 closes the jaws. Observation (22 floats): (x, y, theta) of the target then the five
 obstacles, the three relative joint angles, and the gripper closure in [0, 1] (0 open,
-1 fully closed, as in the paper).
+1 fully closed, as in the paper); positions and joint angles in the units set by
+``position_unit`` and ``joint_angle_unit``.
 
 Cost (paper Fig. 4): objects knocked off the table (centre outside it) plus 10 if the target
 is not grasped at the end. Grasped: the target's centre lies between the jaws and the jaws
@@ -72,6 +73,13 @@ class GraspingEnv(ShivEnv):
         The human stand-in's imprecision (see :class:`HumanNoise`).
     expert_noise:
         Whether the supervisor's labels carry the same human noise as the demonstrations.
+    position_unit, joint_angle_unit:
+        Units of the observation: object positions are reported in multiples of
+        ``position_unit`` table units (default 10: decimetres, the table is 10 wide) and
+        joint angles in multiples of ``joint_angle_unit`` radians (default 0.1); object
+        angles stay in radians. They set the length scales the policy's kernel sees:
+        ``KernelRidge(kernel='rbf')`` with its default gamma = 1 / 22 learns from these
+        units but not from raw centimetres and radians (see the learnability benchmark).
     render_mode:
         ``None`` or ``"rgb_array"``.
     """
@@ -93,6 +101,8 @@ class GraspingEnv(ShivEnv):
         noise_corr: float = 0.85,
         hesitation_prob: float = 0.03,
         expert_noise: bool = True,
+        position_unit: float = 10.0,
+        joint_angle_unit: float = 0.1,
         render_mode: str | None = None,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
@@ -107,6 +117,11 @@ class GraspingEnv(ShivEnv):
             )
         if not 0.0 < damping <= 1.0:
             raise ValueError(f"damping must be in (0, 1], got {damping}")
+        if position_unit <= 0 or joint_angle_unit <= 0:
+            raise ValueError(
+                f"position_unit and joint_angle_unit must be > 0, got {position_unit}, "
+                f"{joint_angle_unit}"
+            )
         if success_hold < 1:
             raise ValueError(f"success_hold must be >= 1, got {success_hold}")
         self.trial_seed = int(trial_seed)
@@ -116,6 +131,8 @@ class GraspingEnv(ShivEnv):
         self.success_hold = int(success_hold)
         self.expert_noise = bool(expert_noise)
         self.render_mode = render_mode
+        self.position_unit = float(position_unit)
+        self.joint_angle_unit = float(joint_angle_unit)
         self.geom = ArmGeometry()
         self.table = Table()
         config = WorldConfig(dt=dt, substeps=substeps, damping=damping, table=self.table)
@@ -140,7 +157,16 @@ class GraspingEnv(ShivEnv):
                 [1.0],
             ]
         )
-        self.observation_space = spaces.Box(low=low, high=high, dtype=np.float64)
+        self._obs_scale = np.concatenate(
+            [
+                np.tile([self.position_unit, self.position_unit, 1.0], N_OBJECTS),
+                np.full(3, self.joint_angle_unit),
+                [1.0],
+            ]
+        )
+        self.observation_space = spaces.Box(
+            low=low / self._obs_scale, high=high / self._obs_scale, dtype=np.float64
+        )
         self.action_space = spaces.Box(
             low=np.array([-1.0, -1.0, 0.0]), high=np.array([1.0, 1.0, 1.0]), dtype=np.float64
         )
@@ -154,7 +180,8 @@ class GraspingEnv(ShivEnv):
         p = self._phys
         poses = np.column_stack([np.clip(p["pos"], *_POS_BOUND), wrap_angle(p["angle"])]).ravel()
         q = np.clip(p["q"], self.geom.joint_lower, self.geom.joint_upper)
-        return np.concatenate([poses, q, [float(p["closure"])]]).astype(np.float64)
+        raw = np.concatenate([poses, q, [float(p["closure"])]])
+        return (raw / self._obs_scale).astype(np.float64)
 
     def _info(self) -> dict[str, Any]:
         return {
