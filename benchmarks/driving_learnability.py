@@ -54,7 +54,7 @@ def run_track(trial: int, args: argparse.Namespace, scale: bool) -> list[float]:
         model = make_model(scale).fit(X, U)
         fit_s = time.perf_counter() - t
         Xr, snaps, cost = rollout(
-            env, lambda o: int(model.predict(o[None])[0]), args.horizon, 1000 + k
+            env, lambda o, m=model: int(m.predict(o[None])[0]), args.horizon, 1000 + k
         )
         crashes.append(cost)
         labels = []
@@ -63,7 +63,7 @@ def run_track(trial: int, args: argparse.Namespace, scale: bool) -> list[float]:
             labels.append(env.expert_action())
         print(
             f"  track {trial} scale={scale} iter {k}: n={len(X)} fit {fit_s:.1f}s "
-            f"crashes {cost:.0f}  policy/expert agreement {np.mean(model.predict(Xr) == labels):.2f}",
+            f"crashes {cost:.0f}  agreement {np.mean(model.predict(Xr) == labels):.2f}",
             flush=True,
         )
         X, U = np.vstack([X, Xr]), np.concatenate([U, labels])
@@ -79,6 +79,19 @@ def baselines(trial: int, args: argparse.Namespace) -> dict[str, float]:
     return out
 
 
+def parse_setting(item: str) -> tuple[str, object]:
+    """``key=value`` -> (key, int | float | str value)."""
+    key, sep, value = item.partition("=")
+    if not sep:
+        raise SystemExit(f"--set expects KEY=VALUE, got {item!r}")
+    for kind in (int, float):
+        try:
+            return key, kind(value)
+        except ValueError:
+            pass
+    return key, value
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tracks", type=int, nargs="+", default=[0, 1, 2])
@@ -86,20 +99,20 @@ def main() -> None:
     parser.add_argument("--demo-frames", type=int, default=1200)
     parser.add_argument("--horizon", type=int, default=700)
     parser.add_argument("--scale", choices=["raw", "std", "both"], default="both")
-    parser.add_argument("--road-width", type=float, default=None)
-    parser.add_argument("--view-extent", type=float, default=None)
-    parser.add_argument("--view", default=None)
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="DrivingEnv keyword argument, e.g. --set road_width=6 (repeatable)",
+    )
     args = parser.parse_args()
-    args.env_kwargs = {
-        k: v
-        for k, v in {
-            "road_width": args.road_width, "view_extent": args.view_extent, "view": args.view
-        }.items()
-        if v is not None
-    }
+    args.env_kwargs = dict(parse_setting(item) for item in args.set)
     scales = {"raw": [False], "std": [True], "both": [False, True]}[args.scale]
     for trial in args.tracks:
-        print(f"track {trial} baselines (crashes in {args.horizon} frames): {baselines(trial, args)}")
+        print(
+            f"track {trial} baselines (crashes in {args.horizon} frames): {baselines(trial, args)}"
+        )
         for scale in scales:
             c = run_track(trial, args, scale)
             print(f"track {trial} scale={scale} crashes per iteration: {c}", flush=True)

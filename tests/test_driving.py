@@ -71,7 +71,7 @@ def test_crash_is_counted_and_car_put_back_on_road(env: DrivingEnv) -> None:
             break
     assert crashed_at is not None, "turning left all the time must leave the road"
     assert reward == -1.0 and info["crashes"] == 1 and env.episode_cost() == 1.0
-    st = env.get_state()
+    st = env.get_state().car
     proj = env.track.project(np.array([st.x, st.y]))
     assert proj.distance[0] < 1e-9, "put back on the centre line"
     assert abs(np.angle(np.exp(1j * (st.heading - env.track.headings[proj.segment[0]])))) < 1e-9
@@ -81,7 +81,7 @@ def test_crash_is_counted_and_car_put_back_on_road(env: DrivingEnv) -> None:
 
 def test_lap_progress_counts_laps(env: DrivingEnv) -> None:
     _, states = drive(env, env.expert_action, 300, seed=0)
-    assert 0.4 < states[-1].progress < 0.6
+    assert 0.4 < states[-1].car.progress < 0.6
 
 
 @pytest.mark.parametrize(
@@ -157,3 +157,12 @@ def test_simulator_unit_speed() -> None:
     nxt, crashed = sim.step(st, 1)
     assert not crashed
     assert np.hypot(nxt.x - st.x, nxt.y - st.y) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("view", ["car", "car_north", "track"])
+def test_every_view_renders_and_gives_features(view: str) -> None:
+    env = DrivingEnv(trial_seed=0, view=view, render_mode="rgb_array")
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    assert env.render().shape == (250, 250, 3)
+    assert env.observation_frame().shape == (125, 125, 3)

@@ -11,6 +11,7 @@ of the dynamics that never renders.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,14 @@ from shiv.domains.driving.render import TrackRenderer
 from shiv.domains.driving.simulator import STEER_DEGREES, CarSimulator, CarState
 from shiv.domains.driving.supervisor import SearchSupervisor
 from shiv.domains.driving.track import generate_track
+
+
+@dataclass(frozen=True)
+class DrivingSnapshot:
+    """What :meth:`DrivingEnv.get_state` returns (picklable)."""
+
+    car: CarState
+    rng: dict[str, Any]
 
 
 class DrivingEnv(ShivEnv):
@@ -44,10 +53,17 @@ class DrivingEnv(ShivEnv):
         Gaussian samples per hull attempt.
     speed:
         Distance per frame.
-    view, render_size, view_extent:
+    heading_noise_deg:
+        Std of the per-frame Gaussian heading disturbance (drawn from ``self.np_random``).
+        The paper's dynamics are noiseless; without noise a car that never steers only
+        crashes at the corners (~7 crashes in 700 frames, barely worse than a trained
+        policy), with 3 degrees it drifts off the straights too (~20), which opens the gap
+        between an untrained policy and the supervisor that Fig. 3 measures.
+    view, render_size, view_extent, car_length:
         The bird's-eye frame (see :mod:`shiv.domains.driving.render`): car-centred and
         heading-aligned (``"car"``, default) or the whole track (``"track"``); frame side in
-        pixels (125 * 2**k); width of the car-centred window in world units.
+        pixels (125 * 2**k); width of the car-centred window in world units; length of the drawn
+        car in world units.
     hog_win_size, hog_block_size, hog_block_stride, hog_cell_size, hog_nbins, hog_win_stride:
         OpenCV HOG geometry on the 125x125 frame (default 27,225 features; the authors'
         32, 16, 8, 8, 9, 8 gives 46,656).
@@ -72,9 +88,11 @@ class DrivingEnv(ShivEnv):
         road_width: float = 6.0,
         track_points: int = 10,
         speed: float = 1.0,
+        heading_noise_deg: float = 3.0,
         view: str = "car",
         render_size: int = 250,
         view_extent: float = 30.0,
+        car_length: float = 2.0,
         hog_win_size: int = 40,
         hog_block_size: int = 8,
         hog_block_stride: int = 8,
@@ -83,7 +101,7 @@ class DrivingEnv(ShivEnv):
         hog_win_stride: int = 8,
         search_depth: int = 2,
         search_coast: int = 0,
-        search_centre_weight: float = 0.1,
+        search_centre_weight: float = 0.0,
         start_jitter: float = 5.0,
         start_lateral: float = 0.5,
         start_heading_deg: float = 5.0,
@@ -106,7 +124,7 @@ class DrivingEnv(ShivEnv):
             width=road_width,
             n_points=track_points,
         )
-        self.simulator = CarSimulator(self.track, speed=speed)
+        self.simulator = CarSimulator(self.track, speed=speed, heading_noise_deg=heading_noise_deg)
         self.supervisor = SearchSupervisor(
             self.track,
             depth=search_depth,
@@ -115,7 +133,11 @@ class DrivingEnv(ShivEnv):
             centre_weight=search_centre_weight,
         )
         self.renderer = TrackRenderer(
-            self.track, size=render_size, view=view, view_extent=view_extent
+            self.track,
+            size=render_size,
+            view=view,
+            view_extent=view_extent,
+            car_length=car_length,
         )
         self.features = HogFeatures(
             render_size=render_size,
@@ -162,7 +184,7 @@ class DrivingEnv(ShivEnv):
         """Steer by ``STEER_DEGREES[action]`` and advance; reward -1 on a crash, else 0."""
         if not self.action_space.contains(action):
             raise ValueError(f"action must be an int in {{0, 1, 2}}, got {action!r}")
-        self._state, crashed = self.simulator.step(self._state, int(action))
+        self._state, crashed = self.simulator.step(self._state, int(action), self.np_random)
         truncated = (
             self.max_episode_steps is not None and self._state.steps >= self.max_episode_steps
         )
@@ -179,25 +201,27 @@ class DrivingEnv(ShivEnv):
         st = self._state
         return self.supervisor.act(st.x, st.y, st.heading, st.s)
 
-    def get_state(self) -> CarState:
-        """Snapshot: pose, arc position, lap progress, crash and step counts."""
-        return self._state
+    def get_state(self) -> DrivingSnapshot:
+        """Snapshot: the car (pose, arc position, lap progress, crash and step counts) and
+        the random generator, so that stepping on from a restored state repeats itself."""
+        return DrivingSnapshot(car=self._state, rng=self.np_random.bit_generator.state)
 
     def set_state(self, state: Any) -> None:
         """Restore a :meth:`get_state` snapshot (the track is fixed by ``trial_seed``)."""
-        if not isinstance(state, CarState):
+        if not isinstance(state, DrivingSnapshot):
             raise TypeError(
-                f"state must be a CarState from get_state(), got {type(state).__name__}"
+                f"state must be a DrivingSnapshot from get_state(), got {type(state).__name__}"
             )
-        self._state = state
+        self._state = state.car
+        self.np_random.bit_generator.state = state.rng
 
     def episode_cost(self) -> float:
         """Crashes since the last reset (paper Fig. 3's performance measure)."""
         return float(self._state.crashes - self._episode_start.crashes)
 
-    def observation_frame(self, state: CarState | None = None) -> np.ndarray:
+    def observation_frame(self, state: DrivingSnapshot | None = None) -> np.ndarray:
         """The 125x125 RGB frame the policy's HOG features come from."""
-        st = self._state if state is None else state
+        st = self._state if state is None else state.car
         return self.features.downsample(self.renderer.frame(st))
 
     def save_rollout_pictures(
@@ -210,7 +234,8 @@ class DrivingEnv(ShivEnv):
         out.mkdir(parents=True, exist_ok=True)
         written: list[Path] = []
         track_png = out / "track.png"
-        cv2.imwrite(str(track_png), cv2.cvtColor(self.renderer.overview(states), cv2.COLOR_RGB2BGR))
+        picture = self.renderer.overview([s.car for s in states])
+        cv2.imwrite(str(track_png), cv2.cvtColor(picture, cv2.COLOR_RGB2BGR))
         written.append(track_png)
         if len(states):
             i = len(states) // 2 if frame_index is None else int(frame_index)

@@ -6,6 +6,9 @@ Two views are offered (the paper only says "a 2D bird's eye view"):
   rotated so the car always points up. The road's position and direction relative to the
   car, which is all the steering decision depends on, then map to fixed image regions and
   gradient orientations, which a *linear* classifier on HOG features can pick up.
+- ``"car_north"``: the same window centred on the car but not rotated (north stays up); the
+  car's heading is then only visible in the drawn car's orientation, and the same situation
+  looks different on every edge, so a linear classifier needs more data to cover it.
 - ``"track"``: the whole track with the car drawn on it. The same situation then looks
   different at every place on the track, which a linear model on HOG learns far worse.
 
@@ -30,7 +33,7 @@ CAR = (220, 30, 30)
 PATH = (40, 90, 230)
 CRASH = (255, 0, 0)
 START = (255, 255, 255)
-VIEWS = ("car", "track")
+VIEWS = ("car", "car_north", "track")
 _SHIFT = 4
 _SCALE = 1 << _SHIFT
 
@@ -54,8 +57,9 @@ class TrackRenderer:
     view_extent:
         Side of the car-centred window in world units (``"car"`` view only).
     car_position:
-        Where the car sits in the car-centred window, as a fraction of the frame height from
-        the top (0.75: three quarters of the window lie ahead of the car).
+        Where the car sits in the heading-aligned window, as a fraction of the frame height
+        from the top (0.75: three quarters of the window lie ahead of the car); the
+        north-up window keeps the car in the middle.
     car_length:
         Length of the drawn car in world units (its width is 0.6 of that).
     """
@@ -81,8 +85,9 @@ class TrackRenderer:
         self.size = int(size)
         self.view = view
         self.car_length = float(car_length)
-        self.car_pixel = np.array([size / 2.0, car_position * size])
-        if view == "car":
+        along = car_position if view == "car" else 0.5
+        self.car_pixel = np.array([size / 2.0, along * size])
+        if view != "track":
             self.ppu = size / float(view_extent)
             lo, hi = track.bounds(margin=2.0)
             self.origin = lo
@@ -91,9 +96,9 @@ class TrackRenderer:
         else:
             self._map, self.ppu, self.origin = self._fit(size)
 
-    def _fit(self, size: int) -> tuple[np.ndarray, float, np.ndarray]:
+    def _fit(self, size: int, margin: float = 2.0) -> tuple[np.ndarray, float, np.ndarray]:
         """The whole track drawn into a ``size`` x ``size`` frame, its scale and origin."""
-        lo, hi = self.track.bounds(margin=2.0)
+        lo, hi = self.track.bounds(margin=margin)
         ppu = size / float((hi - lo).max())
         origin = (lo + hi) / 2 - size / (2 * ppu)
         return self._draw_road(size, size, ppu, origin), ppu, origin
@@ -126,7 +131,9 @@ class TrackRenderer:
             tri = self._car_polygon(centre, state.heading, self.ppu)
             cv2.fillPoly(img, [_fixed(tri)], CAR, cv2.LINE_AA, _SHIFT)
             return img
-        h = np.array([np.cos(state.heading), np.sin(state.heading)])
+        aligned = self.view == "car"
+        up = state.heading if aligned else -np.pi / 2
+        h = np.array([np.cos(up), np.sin(up)])
         r = np.array([-h[1], h[0]])
         car_map = (np.array([state.x, state.y]) - self.origin) * self.ppu
         linear = np.column_stack([r, -h])
@@ -140,13 +147,14 @@ class TrackRenderer:
             borderMode=cv2.BORDER_CONSTANT,
             borderValue=GRASS,
         )
-        tri = self._car_polygon(self.car_pixel, -np.pi / 2, self.ppu)
+        tri = self._car_polygon(self.car_pixel, -np.pi / 2 if aligned else state.heading, self.ppu)
         cv2.fillPoly(img, [_fixed(tri)], CAR, cv2.LINE_AA, _SHIFT)
         return img
 
     def overview(self, states: Sequence[CarState], size: int = 800) -> np.ndarray:
         """Whole-track picture with the driven path, crash points and the start marked."""
-        img, ppu, origin = self._fit(size)
+        lo, hi = self.track.bounds()
+        img, ppu, origin = self._fit(size, margin=0.08 * float((hi - lo).max()))
         if len(states) == 0:
             return img
         xy = np.array([[s.x, s.y] for s in states])

@@ -48,6 +48,11 @@ class CarSimulator:
         Distance travelled per frame (the paper's "unit speed").
     steer_degrees:
         Heading change of each discrete action.
+    heading_noise_deg:
+        Standard deviation (degrees) of a Gaussian disturbance added to the heading every
+        frame (wind, wheel slip). 0 gives the paper's noiseless dynamics; a little noise
+        makes a policy that stops steering drift off the road on the straights too, not
+        only at the corners.
     respawn_advance:
         How far along the centre line past the exit point the car is put back after a
         crash (world units), so it resumes "nearby" rather than exactly where it failed.
@@ -58,13 +63,17 @@ class CarSimulator:
         track: Track,
         speed: float = 1.0,
         steer_degrees: tuple[float, ...] = STEER_DEGREES,
+        heading_noise_deg: float = 0.0,
         respawn_advance: float = 2.0,
     ) -> None:
         if not speed > 0:
             raise ValueError(f"speed must be > 0, got {speed}")
+        if heading_noise_deg < 0:
+            raise ValueError(f"heading_noise_deg must be >= 0, got {heading_noise_deg}")
         self.track = track
         self.speed = float(speed)
         self.steer = np.radians(np.asarray(steer_degrees, dtype=float))
+        self.heading_noise = float(np.radians(heading_noise_deg))
         self.respawn_advance = float(respawn_advance)
 
     def start_state(self, s: float, lateral: float = 0.0, heading_offset: float = 0.0) -> CarState:
@@ -81,9 +90,19 @@ class CarSimulator:
             s=float(proj.s[0]),
         )
 
-    def step(self, state: CarState, action: int) -> tuple[CarState, bool]:
-        """Apply one action; returns the next state and whether the car crashed."""
-        heading = float(np.angle(np.exp(1j * (state.heading + self.steer[action]))))
+    def step(
+        self, state: CarState, action: int, rng: np.random.Generator | None = None
+    ) -> tuple[CarState, bool]:
+        """Apply one action; returns the next state and whether the car crashed.
+
+        ``rng`` draws the heading disturbance; it is required when ``heading_noise_deg > 0``.
+        """
+        turn = self.steer[action]
+        if self.heading_noise > 0:
+            if rng is None:
+                raise ValueError("rng is required when heading_noise_deg > 0")
+            turn += self.heading_noise * rng.standard_normal()
+        heading = float(np.angle(np.exp(1j * (state.heading + turn))))
         x = state.x + self.speed * np.cos(heading)
         y = state.y + self.speed * np.sin(heading)
         proj = self.track.project(np.array([x, y]))
