@@ -68,9 +68,7 @@ def main() -> None:
     env_kwargs = {k: float(v) for k, v in (item.split("=") for item in args.env)}
     modes = {"raw": (False,), "standardised": (True,), "both": (False, True)}[args.scaling]
     for scaled in modes:
-        table = [
-            dagger(s, args.iterations, scaled, args.horizon, **env_kwargs) for s in args.seeds
-        ]
+        table = [dagger(s, args.iterations, scaled, args.horizon, **env_kwargs) for s in args.seeds]
         name = "standardised" if scaled else "raw"
         for s, costs in zip(args.seeds, table, strict=True):
             print(f"{name:12s} seed {s}: " + " ".join(f"{c:4.0f}" for c in costs))

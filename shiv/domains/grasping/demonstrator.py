@@ -5,8 +5,8 @@ controller, so it gives a sensible control from any state the learner may reach:
 
 * jaws closed (or closing) on nothing: open them while backing off;
 * target between the jaws, deep enough: close;
-* lined up behind the target (in the approach corridor along the radial direction): push
-  straight in, slowing down, correcting the lateral error;
+* behind the target, inside a funnel around the approach axis (the radial direction
+  through it): push in, slowing down, correcting the lateral error;
 * anywhere else: head for the pre-grasp point in front of the target, steering tangentially
   around every box (and the target itself) whose inflated disc blocks the way.
 
@@ -96,13 +96,17 @@ class ScriptedReacher:
     """Noise-free controller (vx, vy, close) of the human stand-in; see the module docstring.
 
     ``pre_grasp`` is the distance of the pre-grasp point in front of the target along the
-    approach axis, ``corridor`` the lateral error within which the reacher pushes straight
-    in, ``clearance`` the free space it keeps between the gripper and other boxes.
+    approach axis. The reacher pushes in along the axis inside a funnel whose half width is
+    ``corridor + funnel * distance to the target``, slowing down the further it is off the
+    axis while correcting the lateral error, so its control varies smoothly there (which
+    the learner needs). ``clearance`` is the free space it keeps between the gripper and
+    other boxes elsewhere.
     """
 
     world: TableWorld
     pre_grasp: float = 14.0
     corridor: float = 3.0
+    funnel: float = 0.3
     clearance: float = 2.0
     close_depth: float = 2.5
     close_lateral: float = 3.0
@@ -206,14 +210,15 @@ class ScriptedReacher:
         axis = _unit(target - base)
         side = np.array([-axis[1], axis[0]])
         pre = target - self.pre_grasp * axis
-        s = float((ee - pre) @ axis)
         e_lat = float((ee - pre) @ side)
         palm = joint_points(geom, q)[3]
         behind_target = float((target - palm) @ axis) > 0.0
-        if abs(e_lat) < self.corridor + 0.1 * max(s, 0.0) and s > -4.0 and behind_target:
-            remaining = float((target - ee) @ axis)
+        remaining = float((target - ee) @ axis)
+        width = self.corridor + self.funnel * max(remaining, 0.0)
+        if abs(e_lat) < width and remaining < self.pre_grasp + 4.0 and behind_target:
             speed = float(np.clip(0.15 + 0.08 * remaining, 0.15, 0.8))
-            v = speed * axis - 0.25 * e_lat * side
+            speed *= 1.0 - abs(e_lat) / width
+            v = speed * axis - float(np.clip(0.25 * e_lat, -1.0, 1.0)) * side
             return np.array([v[0], v[1], 0.0])
         dist = float(np.linalg.norm(pre - ee))
         direction = self._avoid(ee, pre, state)

@@ -92,7 +92,7 @@ class SceneRenderer:
     def save_strip(
         self, states: Sequence[PhysicsState], out_dir: Path, frames: int = 6, name: str = "rollout"
     ) -> list[Path]:
-        """A PNG strip of ``frames`` evenly spaced states of a roll-out and a GIF of all."""
+        """A PNG strip of ``frames`` evenly spaced states of a roll-out; returns its path."""
         if not states:
             return []
         out_dir = Path(out_dir)
