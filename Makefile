@@ -1,6 +1,9 @@
 # Targets the README and CI call. PYTHON is the interpreter of the environment to use.
 PYTHON ?= $(if $(wildcard .venv/bin/python),.venv/bin/python,python3)
 SCALE ?= paper
+OUT ?= outputs/paper
+LAUNCHER ?= joblib
+ARGS ?=
 
 .PHONY: install test test-slow lint format bench reproduce-paper
 
@@ -23,3 +26,6 @@ format:
 
 bench:  ## speed benchmarks (print their figures)
 	$(PYTHON) benchmarks/bench_selectors.py
+
+reproduce-paper:  ## every figure and table into $(OUT) (SCALE=quick: minutes); re-run to resume
+	$(PYTHON) -m shiv.experiments.reproduce --scale $(SCALE) --out $(OUT) --launcher $(LAUNCHER) $(ARGS)

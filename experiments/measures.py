@@ -77,11 +77,8 @@ def learning_curves(frame: pd.DataFrame, group: str = "method") -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def labels_to_reach(curve: pd.DataFrame, threshold: float) -> float:
-    """States labelled when a mean curve first reaches ``threshold`` (NaN if it never does)."""
-    curve = curve.sort_values("iteration")
-    labels = curve["states_labeled_mean"].to_numpy(float)
-    perf = curve["performance_mean"].to_numpy(float)
+def _labels_at(labels: np.ndarray, perf: np.ndarray, threshold: float) -> float:
+    """Labels where ``perf`` (in iteration order) first reaches ``threshold``, interpolated."""
     for i, value in enumerate(perf):
         if value >= threshold:
             if i == 0:
@@ -89,6 +86,16 @@ def labels_to_reach(curve: pd.DataFrame, threshold: float) -> float:
             frac = (threshold - perf[i - 1]) / (value - perf[i - 1])
             return float(labels[i - 1] + frac * (labels[i] - labels[i - 1]))
     return float("nan")
+
+
+def labels_to_reach(curve: pd.DataFrame, threshold: float) -> float:
+    """States labelled when a mean curve first reaches ``threshold`` (NaN if it never does)."""
+    curve = curve.sort_values("iteration")
+    return _labels_at(
+        curve["states_labeled_mean"].to_numpy(float),
+        curve["performance_mean"].to_numpy(float),
+        threshold,
+    )
 
 
 def query_reduction(
@@ -106,6 +113,12 @@ def query_reduction(
     }
 
 
+def _seed_grid(data: pd.DataFrame, column: str, seeds: np.ndarray) -> np.ndarray:
+    """``column`` as a (seed, iteration) array for one method's padded runs; NaN if absent."""
+    grid = data.pivot_table(index="seed", columns="iteration", values=column, aggfunc="mean")
+    return grid.reindex(seeds).to_numpy(float)
+
+
 def bootstrap_reduction(
     frame: pd.DataFrame,
     threshold: float,
@@ -114,22 +127,62 @@ def bootstrap_reduction(
     treatment: str = "shiv",
     baseline: str = "dagger",
 ) -> tuple[float, float]:
-    """95 % percentile interval of the query reduction, resampling seeds (paired methods)."""
+    """95 % percentile interval of the query reduction, resampling seeds (paired methods).
+
+    Each draw resamples the seeds with replacement and recomputes C_base, C_sup and both
+    methods' mean curves on the drawn seeds, as :func:`learning_curves` would on the resampled
+    frame; it works on (seed, iteration) arrays because the mean normalised performance is
+    linear in the mean cost, which makes a draw a few array means.
+    """
     rng = np.random.default_rng(seed)
-    seeds = np.unique(frame["seed"].to_numpy())
-    by_seed = {s: cell for s, cell in frame.groupby("seed")}
+    columns = ["method", "seed", "iteration", "states_labeled", "cost", "supervisor_cost"]
+    data = pad_runs(frame[columns])
+    seeds = np.unique(data["seed"].to_numpy())
+    base = data[data["iteration"] == 0].groupby("seed")["cost"].mean().reindex(seeds)
+    sup = data.groupby("seed")["supervisor_cost"].first().reindex(seeds).to_numpy(float)
+    base = base.to_numpy(float)
+    grids = {
+        m: (
+            _seed_grid(data[data["method"] == m], "states_labeled", seeds),
+            _seed_grid(data[data["method"] == m], "cost", seeds),
+        )
+        for m in (treatment, baseline)
+    }
     draws = []
-    for _ in range(n_boot):
-        picked = rng.choice(seeds, size=len(seeds), replace=True)
-        sample = pd.concat(
-            [by_seed[s].assign(seed=i) for i, s in enumerate(picked)], ignore_index=True
-        )
-        draws.append(
-            query_reduction(learning_curves(sample), threshold, treatment, baseline)["reduction"]
-        )
+    with np.errstate(all="ignore"):
+        for _ in range(n_boot):
+            picked = rng.choice(len(seeds), size=len(seeds), replace=True)
+            c_base, c_sup = np.nanmean(base[picked]), np.nanmean(sup[picked])
+            span = c_base - c_sup
+            reached = {}
+            for method, (labels, cost) in grids.items():
+                mean_labels = np.nanmean(labels[picked], axis=0)
+                mean_cost = np.nanmean(cost[picked], axis=0)
+                perf = (c_base - mean_cost) / span if span > 0 else np.full_like(mean_cost, np.nan)
+                reached[method] = _labels_at(mean_labels, perf, threshold)
+            l_base = reached[baseline]
+            draws.append(1.0 - reached[treatment] / l_base if l_base > 0 else np.nan)
     draws = np.asarray(draws, float)
     draws = draws[np.isfinite(draws)]
     if draws.size == 0:
         return float("nan"), float("nan")
     low, high = np.percentile(draws, [2.5, 97.5])
+    return float(low), float(high)
+
+
+def bootstrap_mean(
+    values: np.ndarray | pd.Series, n_boot: int = 1000, seed: int = 0
+) -> tuple[float, float]:
+    """95 % percentile interval of the mean of ``values`` (one per seed), resampling seeds.
+
+    NaN values are dropped first; fewer than two values give (NaN, NaN). The generator is
+    seeded, so the interval is the same on every call.
+    """
+    data = np.asarray(values, dtype=float)
+    data = data[np.isfinite(data)]
+    if data.size < 2:
+        return float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    means = data[rng.integers(0, data.size, size=(n_boot, data.size))].mean(axis=1)
+    low, high = np.percentile(means, [2.5, 97.5])
     return float(low), float(high)

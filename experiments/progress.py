@@ -1,0 +1,85 @@
+"""An overall progress display for a reproduction: runs finished / total, elapsed, remaining.
+
+Launchers (joblib, Ray, submitit) run jobs in processes or on machines we do not control, so
+the display does not hook into them: a background thread counts the finished
+``results.csv`` files below the sweep directories (each is written atomically as a run's
+last step, so a file that exists is a finished run). The bar is a ``tqdm`` bar, which turns
+itself off when stderr is not a terminal; the per-run bars are the runs' own.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Sequence
+from pathlib import Path
+
+from shiv.experiments.io import find_results
+from tqdm.auto import tqdm
+
+
+def count_finished(sweep_dirs: Sequence[tuple[Path, int]]) -> int:
+    """Finished runs below each directory, at most its number of jobs, summed."""
+    return sum(min(len(find_results(d)) if d.is_dir() else 0, n) for d, n in sweep_dirs)
+
+
+class SweepProgress:
+    """A context manager that shows runs done / total while sweeps run.
+
+    ``sweep_dirs`` pairs every sweep directory with its number of jobs. Runs already finished
+    when the display starts (a resumed reproduction) count as done, and tqdm's rate, hence
+    the estimate of the time remaining, is taken over the runs finished since.
+    """
+
+    def __init__(
+        self,
+        sweep_dirs: Sequence[tuple[Path, int]],
+        description: str = "runs",
+        interval_s: float = 1.0,
+        disable: bool | None = None,
+    ) -> None:
+        self.sweep_dirs = [(Path(d), int(n)) for d, n in sweep_dirs]
+        self.description = description
+        self.interval_s = interval_s
+        self.disable = disable
+        self.total = sum(n for _, n in self.sweep_dirs)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._bar: tqdm | None = None
+
+    def __enter__(self) -> SweepProgress:
+        done = count_finished(self.sweep_dirs)
+        self._bar = tqdm(
+            total=self.total,
+            initial=done,
+            desc=self.description,
+            unit="run",
+            disable=self.disable,
+            dynamic_ncols=True,
+        )
+        self._thread = threading.Thread(target=self._poll, name="sweep-progress", daemon=True)
+        self._thread.start()
+        return self
+
+    def set_stage(self, text: str) -> None:
+        """Show which sweep is running beside the bar."""
+        if self._bar is not None:
+            self._bar.set_postfix_str(text, refresh=True)
+
+    def refresh(self) -> int:
+        """Recount the finished runs now; return the count."""
+        done = count_finished(self.sweep_dirs)
+        if self._bar is not None and done != self._bar.n:
+            self._bar.update(done - self._bar.n)
+        return done
+
+    def _poll(self) -> None:
+        while not self._stop.wait(self.interval_s):
+            self.refresh()
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+        self.refresh()
+        if self._bar is not None:
+            self._bar.close()

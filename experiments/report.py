@@ -1,0 +1,322 @@
+"""``REPORT.md``: every artifact's figure, our numbers beside the paper's, and a verdict.
+
+Everything in the report is generated from ``summary.csv``, the artifacts' CSVs and the
+runs' results: the verdict sentences are chosen by comparing our value and its 95 % interval
+with the paper's value. The only fixed text is one sentence per artifact stating a fact
+about our setup that differs from the paper's (the supervisor, the simulator, the data).
+The report holds no timing or date, so an interrupted and resumed reproduction writes the
+same file as an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+import pandas as pd
+from shiv.experiments.io import load_results
+from shiv.experiments.measures import normalisation_constants
+
+TITLES = {
+    "fig3_driving": "Fig. 3: driving (DAgger vs SHIV)",
+    "fig4_grasping": "Fig. 4: grasping in clutter (DAgger vs SHIV)",
+    "fig5_needle": "Fig. 5: needle insertion (DAgger vs SHIV)",
+    "fig6_query_selection": "Fig. 6: query selection on driving",
+    "table1_sigma_sensitivity": "Table I: SHIV's sensitivity to sigma (driving)",
+}
+FIGURES = {
+    "fig3_driving": "fig3_driving.png",
+    "fig4_grasping": "fig4_grasping.png",
+    "fig5_needle": "fig5_needle.png",
+    "fig6_query_selection": "fig6_query_selection.png",
+    "table1_sigma_sensitivity": "table1_sigma_sensitivity.md",
+}
+#: A fact per artifact about where our setup differs from the authors'; {placeholders} are
+#: filled from the runs' results.
+SETUP = {
+    "fig3_driving": (
+        "Our supervisor is a finite-horizon search planner through a copy of the simulator, "
+        "not the authors' driving supervisor, and our policy sees {feature_dim}-dimensional "
+        "HOG features (paper: 27,926)."
+    ),
+    "fig4_grasping": (
+        "Our supervisor is a scripted demonstrator with human-like noise in a pymunk "
+        "simulation, where the paper's was a human with a game pad in Box2D."
+    ),
+    "fig5_needle": (
+        "The surgeon's recordings are not public: our D0 holds {d0_size} states from "
+        "synthetic noisy demonstrations, and our needle moves by the exponential map on SE(3) "
+        "with small noise."
+    ),
+    "fig6_query_selection": (
+        "Truly risky states are those where the D0 policy's control differs from our search "
+        "supervisor's, over {n_seeds} tracks (paper: 50)."
+    ),
+    "table1_sigma_sensitivity": (
+        "Each sigma runs SHIV for {iterations} iterations on {n_seeds} tracks "
+        "(paper: 6 iterations, 40 tracks) with our search supervisor."
+    ),
+}
+SCALE_NOTE = {
+    "quick": (
+        "This report was produced at `scale=quick`: fewer seeds, fewer iterations and shorter "
+        "roll-outs than the paper's, so its numbers check the pipeline end to end and are not "
+        "a reproduction of the paper's values."
+    ),
+    "paper": "This report was produced at `scale=paper`, the sizes the paper gives.",
+}
+FIG6_PAPER_ORDER = ["shiv", "novelty", "qbc", "mmd", "confidence"]
+
+
+def _finite(x: float) -> bool:
+    return x is not None and not (isinstance(x, float) and math.isnan(x))
+
+
+def fmt(value: float, quantity: str) -> str:
+    """A value as the report prints it: reductions in %, Fig. 6 rates in %, labels whole."""
+    if not _finite(value):
+        return "n/a"
+    if quantity.endswith("query_reduction"):
+        return f"{100 * value:.0f} %"
+    if quantity.startswith("fig6_"):
+        return f"{value:.1f} %"
+    if quantity.startswith("table1_labels"):
+        return f"{value:.0f}"
+    return f"{value:.2f}"
+
+
+def points(diff: float, quantity: str) -> str:
+    """A difference in the quantity's unit: percentage points for fractions and rates."""
+    if quantity.endswith("query_reduction"):
+        return f"{100 * abs(diff):.0f} points"
+    if quantity.startswith("fig6_"):
+        return f"{abs(diff):.1f} points"
+    if quantity.startswith("table1_labels"):
+        return f"{abs(diff):.0f} labels"
+    return f"{abs(diff):.2f}"
+
+
+def verdict(row: pd.Series) -> str:
+    """Where our value stands against the paper's: within our interval, or how far off."""
+    paper, ours, low, high = row["paper"], row["ours"], row["ci_low"], row["ci_high"]
+    q = row["quantity"]
+    if not _finite(ours):
+        return "not measured"
+    if not _finite(paper):
+        return "no paper value"
+    if not (_finite(low) and _finite(high)):
+        side = "lower" if ours < paper else "higher"
+        return f"{points(ours - paper, q)} {side} (too few seeds for an interval)"
+    if low <= paper <= high:
+        return "paper within our 95 % interval"
+    side = "lower" if ours < paper else "higher"
+    return f"{points(ours - paper, q)} {side}, paper outside our 95 % interval"
+
+
+def quantity_table(rows: pd.DataFrame) -> str:
+    """A Markdown table of quantities: paper, ours, interval, verdict."""
+    lines = ["| quantity | paper | ours | 95 % interval | comparison |", "|---|---:|---:|---:|---|"]
+    for _, row in rows.iterrows():
+        q = row["quantity"]
+        interval = (
+            f"[{fmt(row['ci_low'], q)}, {fmt(row['ci_high'], q)}]"
+            if _finite(row["ci_low"])
+            else "n/a"
+        )
+        lines.append(
+            f"| `{q}` | {fmt(row['paper'], q)} | {fmt(row['ours'], q)} | {interval} "
+            f"| {verdict(row)} |"
+        )
+    return "\n".join(lines)
+
+
+def undefined_performance(results: pd.DataFrame | None) -> str | None:
+    """Why normalised performance is undefined for these runs, or None if it is defined."""
+    if results is None or results.empty or "supervisor_cost" not in results:
+        return None
+    c_base, c_sup = normalisation_constants(results)
+    if c_base > c_sup:
+        return None
+    return (
+        f"normalised performance is undefined here: the D0 policy's mean cost ({c_base:.2f}) "
+        f"is not above the supervisor's ({c_sup:.2f}), so there is no gap to close"
+    )
+
+
+def reduction_sentence(row: pd.Series, reduction_csv: Path, results: pd.DataFrame | None) -> str:
+    """One sentence on the headline query reduction of a learning-curve figure."""
+    q = row["quantity"]
+    if not _finite(row["ours"]):
+        if not reduction_csv.is_file():
+            return "The sweep produced no results, so there is nothing to compare."
+        if (why := undefined_performance(results)) is not None:
+            return f"No reduction is measurable: {why} (paper: {fmt(row['paper'], q)})."
+        head = pd.read_csv(reduction_csv).iloc[0]
+        missing = [m for m in ("SHIV", "DAgger") if not _finite(head.get(f"labels_{m.lower()}"))]
+        who = (
+            "neither SHIV's nor DAgger's mean curve reaches"
+            if len(missing) == 2
+            else f"{missing[0] if missing else 'a method'}'s mean curve never reaches"
+        )
+        iterations = int(results["iteration"].max()) if results is not None else None
+        within = f" within {iterations} iterations" if iterations is not None else ""
+        return (
+            f"No reduction is measurable: {who} normalised performance "
+            f"{head['threshold']:.2f}{within} (paper: {fmt(row['paper'], q)})."
+        )
+    text = (
+        f"Our query reduction at normalised performance 0.95 is {fmt(row['ours'], q)} "
+        f"(paper: {fmt(row['paper'], q)})"
+    )
+    v = verdict(row)
+    if v == "paper within our 95 % interval":
+        return f"{text}; the paper's value lies within our 95 % interval."
+    return f"{text}: {v}."
+
+
+def fig6_sentence(rows: pd.DataFrame) -> str:
+    """One sentence on Fig. 6: intervals that hold the paper's value, ranking, largest gap."""
+    miss = rows[rows["quantity"].str.startswith("fig6_miss_rate_")].copy()
+    miss["selector"] = miss["quantity"].str.removeprefix("fig6_miss_rate_")
+    measured = miss[miss["ours"].map(_finite)]
+    if measured.empty:
+        return "The sweep produced no results, so there is nothing to compare."
+    inside = sum(
+        1
+        for _, r in measured.iterrows()
+        if _finite(r["ci_low"]) and r["ci_low"] <= r["paper"] <= r["ci_high"]
+    )
+    ranking = " < ".join(measured.sort_values("ours")["selector"])
+    gaps = (measured["ours"] - measured["paper"]).abs()
+    worst = measured.loc[gaps.idxmax()]
+    side = "lower" if worst["ours"] < worst["paper"] else "higher"
+    gap = points(worst["ours"] - worst["paper"], "fig6_")
+    query = rows[rows["quantity"] == "fig6_query_rate_shiv"]["ours"]
+    flags = (
+        f"; SHIV flags {fmt(float(query.iloc[0]), 'fig6_')} of the roll-out states"
+        if len(query) and _finite(float(query.iloc[0]))
+        else ""
+    )
+    return (
+        f"{inside} of {len(measured)} paper miss rates lie within our 95 % intervals; our miss "
+        f"rates order the selectors {ranking} (paper: {' < '.join(FIG6_PAPER_ORDER)}), and the "
+        f"largest difference is {worst['selector']}, {gap} "
+        f"{side} than the paper's{flags}."
+    )
+
+
+def table1_sentence(rows: pd.DataFrame, results: pd.DataFrame | None) -> str:
+    """One sentence on Table I: intervals that hold the paper's values and the sigma trend."""
+    perf = rows[rows["quantity"].str.startswith("table1_performance")]
+    labels = rows[rows["quantity"].str.startswith("table1_labels")]
+    if results is None or results.empty:
+        return "The sweep produced no results, so there is nothing to compare."
+    why = undefined_performance(results)
+
+    def inside(part: pd.DataFrame) -> int:
+        return sum(
+            1
+            for _, r in part.iterrows()
+            if _finite(r["ci_low"]) and r["ci_low"] <= r["paper"] <= r["ci_high"]
+        )
+
+    first, last = labels.iloc[0], labels.iloc[-1]
+    trend = (
+        "holds"
+        if _finite(first["ours"]) and _finite(last["ours"]) and last["ours"] < first["ours"]
+        else "does not hold"
+    )
+    lo, hi = fmt(first["ours"], "table1_labels"), fmt(last["ours"], "table1_labels")
+    performances = (
+        f"{why}; " if why is not None else f"{inside(perf)} of {len(perf)} paper performances and "
+    )
+    return (
+        f"{performances}{inside(labels)} of "
+        f"{len(labels)} paper label counts lie within our 95 % intervals; the paper's trend of "
+        f"fewer states labelled at larger sigma {trend} in ours ({lo} labels at sigma 1, "
+        f"{hi} at sigma 350; paper: "
+        f"{fmt(first['paper'], 'table1_labels')} and {fmt(last['paper'], 'table1_labels')})."
+    )
+
+
+def run_facts(results: pd.DataFrame | None) -> dict[str, object]:
+    """Sizes of the runs behind an artifact, for the setup sentence."""
+    if results is None or results.empty:
+        return {"n_seeds": 0, "iterations": None, "feature_dim": "?", "d0_size": "?"}
+    facts: dict[str, object] = {"n_seeds": int(results["seed"].nunique())}
+    facts["iterations"] = int(results["iteration"].max()) if "iteration" in results else None
+    for key in ("feature_dim", "d0_size", "horizon"):
+        facts[key] = int(results[key].iloc[0]) if key in results else "?"
+    return facts
+
+
+def artifact_section(
+    artifact: str, rows: pd.DataFrame, out_dir: Path, results: pd.DataFrame | None
+) -> str:
+    """The report section of one artifact: its figure or table, numbers and sentences."""
+    facts = run_facts(results)
+    parts = [f"## {TITLES[artifact]}", ""]
+    figure = out_dir / FIGURES[artifact]
+    if artifact == "table1_sigma_sensitivity":
+        parts.append(figure.read_text().strip() if figure.is_file() else "(table not produced)")
+    elif figure.is_file():
+        parts.append(f"![{TITLES[artifact]}]({FIGURES[artifact]})")
+    else:
+        parts.append("(figure not produced)")
+    parts += ["", quantity_table(rows), ""]
+    if artifact == "fig6_query_selection":
+        sentence = fig6_sentence(rows)
+    elif artifact == "table1_sigma_sensitivity":
+        sentence = table1_sentence(rows, results)
+    else:
+        sentence = reduction_sentence(rows.iloc[0], out_dir / f"{artifact}_reduction.csv", results)
+    parts.append(sentence)
+    if facts["n_seeds"]:
+        parts += ["", SETUP[artifact].format(**facts)]
+        sizes = [f"{facts['n_seeds']} seeds"]
+        if facts["iterations"] is not None:
+            sizes.append(f"{facts['iterations']} iterations")
+        if facts["horizon"] != "?":
+            sizes.append(f"roll-outs of {facts['horizon']} steps")
+        parts.append(f"Runs: {', '.join(sizes)}.")
+    return "\n".join(parts) + "\n"
+
+
+def write_report(
+    out_dir: str | Path,
+    summary: pd.DataFrame,
+    sweep_dirs: Mapping[str, str | Path],
+    scale: str,
+) -> Path:
+    """Write ``REPORT.md`` into ``out_dir`` (atomically) for the artifacts in ``summary``."""
+    out = Path(out_dir)
+    sections = [
+        "# Reproducing Laskey et al., ICRA 2016 (SHIV)",
+        "",
+        "Generated by `python -m shiv.experiments.reproduce` from `summary.csv` and the "
+        "artifacts beside this file; no number in it is typed by hand. Intervals are 95 % "
+        "bootstrap intervals over seeds.",
+        "",
+        SCALE_NOTE.get(scale, f"This report was produced at `scale={scale}`."),
+        "",
+        "## Summary",
+        "",
+        quantity_table(summary),
+        "",
+    ]
+    for artifact in TITLES:
+        rows = summary[summary["artifact"] == artifact]
+        if artifact not in sweep_dirs:
+            continue
+        try:
+            results = load_results(sweep_dirs[artifact])
+        except FileNotFoundError:
+            results = None
+        sections.append(artifact_section(artifact, rows, out, results))
+    path = out / "REPORT.md"
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text("\n".join(sections))
+    tmp.replace(path)
+    return path

@@ -1,0 +1,309 @@
+"""``python -m shiv.experiments.reproduce``: every figure and table of the paper, resumably.
+
+Runs each paper sweep (``conf/sweep/<artifact>.yaml``) as one ``shiv-run -m`` multirun in
+a subprocess, through a Hydra launcher plugin (joblib by default; Ray or submitit when asked),
+then aggregates the saved results into the artifacts, ``summary.csv`` and ``REPORT.md``.
+
+Resuming: every sweep writes to a fixed directory ``<out>/sweeps/<scale>/<artifact>`` with
+job subdirectories named after the swept values, and a run that finds a ``results.csv`` of
+its own config hash there returns it without recomputing (:mod:`shiv.run_identity`).
+Results are written atomically as a run's last step and aggregation reads nothing else, so a
+killed reproduction leaves only finished runs behind, and re-running the same command
+computes just the missing ones and writes the same artifacts. Runs of another scale or seed
+count go to another directory, so they are never mixed into an aggregate.
+
+Anything after the options is passed to every ``shiv-run`` call, e.g. launcher settings::
+
+    python -m shiv.experiments.reproduce --launcher submitit_slurm \\
+        hydra.launcher.partition=gpu hydra.launcher.timeout_min=120
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import yaml
+from shiv.experiments.artifacts import aggregate
+from shiv.experiments.progress import SweepProgress
+from shiv.experiments.report import write_report
+from shiv.experiments.summary import build_summary, write_summary
+
+SWEEPS = (
+    "fig3_driving",
+    "fig4_grasping",
+    "fig5_needle",
+    "fig6_query_selection",
+    "table1_sigma_sensitivity",
+)
+SCALES = ("paper", "quick")
+LAUNCHERS = ("joblib", "ray", "submitit_local", "submitit_slurm")
+#: Seeds (tracks, trials, start poses) per sweep at quick scale; paper scale uses the yaml's.
+QUICK_SEEDS = 3
+_RANGE = re.compile(r"^\s*range\(\s*(-?\d+)\s*,\s*(-?\d+)\s*\)\s*$")
+
+
+@dataclass
+class SweepPlan:
+    """One sweep to launch: where it writes and the ``shiv-run -m`` overrides that say how."""
+
+    name: str
+    sweep_dir: Path
+    n_runs: int
+    overrides: list[str] = field(default_factory=list)
+
+    def command(self) -> list[str]:
+        """The subprocess command (the CLI module of this interpreter, as ``shiv-run``)."""
+        return [sys.executable, "-m", "shiv.app", "-m", *self.overrides]
+
+
+def sweep_spec(name: str) -> dict:
+    """The ``hydra`` part of ``conf/sweep/<name>.yaml`` (its sweeper params and subdir)."""
+    text = resources.files("shiv.conf").joinpath("sweep", f"{name}.yaml").read_text()
+    return (yaml.safe_load(text) or {}).get("hydra", {})
+
+
+def n_values(value: object) -> int:
+    """How many values a sweeper parameter takes: ``range(a,b)`` or a comma list."""
+    text = str(value)
+    if match := _RANGE.match(text):
+        return max(0, int(match.group(2)) - int(match.group(1)))
+    return len([v for v in text.split(",") if v.strip()])
+
+
+def seed_range(value: object, n_seeds: int) -> str:
+    """The first ``n_seeds`` seeds of a sweep's ``range(a,b)`` seed parameter."""
+    match = _RANGE.match(str(value))
+    if not match:
+        raise ValueError(f"the sweep's seed parameter {value!r} is not of the form range(a,b)")
+    start = int(match.group(1))
+    return f"range({start},{start + n_seeds})"
+
+
+def plan_sweep(
+    name: str,
+    scale: str,
+    root: Path,
+    launcher: str,
+    seeds: int | None,
+    extra: list[str],
+) -> SweepPlan:
+    """The launch of sweep ``name`` at ``scale`` below ``root``.
+
+    ``seeds`` (default: the yaml's seeds at paper scale, :data:`QUICK_SEEDS` at quick
+    scale) replaces the sweep's seed range by its first ``seeds`` values; a seed count other
+    than the scale's default gets its own directory so aggregates never mix seed sets.
+    """
+    spec = sweep_spec(name)
+    params = dict(spec.get("sweeper", {}).get("params", {}))
+    default_seeds = n_values(params["seed"]) if scale == "paper" else QUICK_SEEDS
+    n_seeds = default_seeds if seeds is None else seeds
+    if n_seeds < 1:
+        raise ValueError(f"seeds={n_seeds} is not allowed: at least one seed per sweep")
+    label = scale if n_seeds == default_seeds else f"{scale}-{n_seeds}seeds"
+    sweep_dir = (root / label / name).resolve()
+    overrides = [
+        f"sweep={name}",
+        f"scale={scale}",
+        f"hydra/launcher={launcher}",
+        f"hydra.sweep.dir={sweep_dir}",
+    ]
+    if "subdir" in spec.get("sweep", {}):
+        overrides.append(f"hydra.sweep.subdir={spec['sweep']['subdir']}")
+    if n_seeds != n_values(params["seed"]):
+        params["seed"] = seed_range(params["seed"], n_seeds)
+        overrides.append(f"hydra.sweeper.params.seed='{params['seed']}'")
+    if "aggregate" in spec.get("callbacks", {}):
+        overrides.append("~hydra.callbacks.aggregate")
+    n_runs = 1
+    for value in params.values():
+        n_runs *= n_values(value)
+    return SweepPlan(name, sweep_dir, n_runs, [*overrides, *extra])
+
+
+_LIBC = ctypes.CDLL(None) if sys.platform.startswith("linux") else None
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: SIGTERM it when the reproduction dies, even by SIGKILL.
+
+    Only the prctl call runs between fork and exec (libc is loaded beforehand), which keeps
+    the hook safe while the progress thread runs.
+    """
+    if _LIBC is not None:
+        _LIBC.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def _stop(proc: subprocess.Popen, grace_s: float = 10.0) -> None:
+    """Terminate a sweep's process group (launcher and its workers), then kill it."""
+    for sig, wait in ((signal.SIGTERM, grace_s), (signal.SIGKILL, 5.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def run_sweep(plan: SweepPlan, log_path: Path, env: dict[str, str]) -> int:
+    """Launch one sweep and wait; its output goes to ``log_path``. Returns the exit code.
+
+    The sweep runs in its own process group so that an interrupt stops the launcher and
+    every worker it started, and nothing is left computing behind a stopped reproduction.
+    """
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    with open(log_path, "w") as log:
+        log.write(" ".join(plan.command()) + "\n")
+        log.flush()
+        proc = subprocess.Popen(
+            plan.command(),
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            env=env,
+            process_group=0,
+            preexec_fn=_die_with_parent,
+        )
+        try:
+            return proc.wait()
+        except BaseException:
+            _stop(proc)
+            raise
+
+
+def _raise_on_sigterm(signum: int, _frame: object) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def sweep_env(launcher: str) -> dict[str, str]:
+    """The environment of a sweep subprocess."""
+    env = {**os.environ, "HYDRA_FULL_ERROR": "1", "PYTHONUNBUFFERED": "1"}
+    if launcher.startswith("ray"):
+        env.setdefault("RAY_AUTH_MODE", "disabled")
+    return env
+
+
+def write_outputs(out: Path, done: dict[str, Path], scale: str) -> None:
+    """Aggregate every finished sweep into ``out``, then ``summary.csv`` and ``REPORT.md``."""
+    for name, sweep_dir in done.items():
+        aggregate(name, sweep_dir, out)
+    summary = build_summary(out, done, scale)
+    write_summary(summary, out / "summary.csv")
+    write_report(out, summary, done, scale)
+
+
+def reproduce(
+    scale: str = "paper",
+    out: str | Path = "outputs/paper",
+    launcher: str = "joblib",
+    seeds: int | None = None,
+    only: list[str] | None = None,
+    extra: list[str] | None = None,
+    progress: bool | None = None,
+) -> int:
+    """Run the sweeps, aggregate and report. Returns 0, or 1 if a sweep failed."""
+    if scale not in SCALES:
+        raise ValueError(f"scale={scale!r} is not allowed: one of {SCALES}")
+    names = list(only) if only else list(SWEEPS)
+    unknown = sorted(set(names) - set(SWEEPS))
+    if unknown:
+        raise ValueError(f"unknown sweeps {unknown}: choose from {list(SWEEPS)}")
+    out = Path(out)
+    root = out / "sweeps"
+    plans = [plan_sweep(n, scale, root, launcher, seeds, list(extra or [])) for n in names]
+    env = sweep_env(launcher)
+    total = sum(p.n_runs for p in plans)
+    print(
+        f"reproduce: {len(plans)} sweeps, {total} runs at scale={scale} with "
+        f"hydra/launcher={launcher}; runs in {root}, logs in {out / 'logs'}",
+        file=sys.stderr,
+    )
+    started = time.perf_counter()
+    done: dict[str, Path] = {}
+    failed: list[str] = []
+    previous = signal.signal(signal.SIGTERM, _raise_on_sigterm)
+    try:
+        with SweepProgress(
+            [(p.sweep_dir, p.n_runs) for p in plans],
+            description=f"reproduce ({scale})",
+            disable=None if progress is None else not progress,
+        ) as bar:
+            for plan in plans:
+                bar.set_stage(plan.name)
+                t0 = time.perf_counter()
+                code = run_sweep(plan, out / "logs" / f"{plan.name}.log", env)
+                finished = bar.refresh()
+                status = "done" if code == 0 else f"FAILED (exit {code})"
+                print(
+                    f"reproduce: {plan.name} {status} in {time.perf_counter() - t0:.0f} s; "
+                    f"{finished}/{total} runs finished",
+                    file=sys.stderr,
+                )
+                if code == 0:
+                    done[plan.name] = plan.sweep_dir
+                else:
+                    failed.append(plan.name)
+    except KeyboardInterrupt:
+        print(
+            "reproduce: interrupted; finished runs are kept, run the same command to resume",
+            file=sys.stderr,
+        )
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    out.mkdir(parents=True, exist_ok=True)
+    write_outputs(out, done, scale)
+    print(
+        f"reproduce: artifacts, summary.csv and REPORT.md in {out} "
+        f"({time.perf_counter() - started:.0f} s in all)",
+        file=sys.stderr,
+    )
+    for name in failed:
+        log = out / "logs" / f"{name}.log"
+        print(f"reproduce: sweep {name} failed; see {log}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(
+        prog="python -m shiv.experiments.reproduce",
+        description="Run every paper sweep and write its artifacts, summary.csv and REPORT.md.",
+        epilog="Other arguments (key=value) are passed to every shiv-run call, e.g. "
+        "hydra.launcher.partition=gpu for submitit_slurm.",
+    )
+    parser.add_argument("--scale", choices=SCALES, default="paper")
+    parser.add_argument("--out", type=Path, default=Path("outputs/paper"))
+    parser.add_argument(
+        "--launcher",
+        default="joblib",
+        help=f"a hydra/launcher option: {', '.join(LAUNCHERS)} (default joblib, every core)",
+    )
+    parser.add_argument("--seeds", type=int, default=None, help="seeds per sweep")
+    parser.add_argument(
+        "--only", default=None, help=f"comma-separated subset of {', '.join(SWEEPS)}"
+    )
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides for every shiv-run call")
+    args = parser.parse_intermixed_args(argv)
+    only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
+    try:
+        return reproduce(args.scale, args.out, args.launcher, args.seeds, only, args.overrides)
+    except ValueError as err:
+        print(f"reproduce: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

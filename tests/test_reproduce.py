@@ -1,0 +1,297 @@
+"""``reproduce``: sweep plans, summary.csv, REPORT.md, and that an interrupted run resumes.
+
+The planning, summary and report tests use synthetic results and take well under a second.
+``test_rerun_does_not_recompute_finished_runs`` drives the real pipeline on the smallest
+sweep (needle, quick, one seed: two runs); the kill-and-resume test is the long version with
+a hard kill mid-sweep, marked slow.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from shiv.experiments.artifacts import aggregate
+from shiv.experiments.measures import bootstrap_mean
+from shiv.experiments.report import write_report
+from shiv.experiments.reproduce import QUICK_SEEDS, SWEEPS, main, plan_sweep, reproduce
+from shiv.experiments.summary import COLUMNS, build_summary
+
+QUANTITIES = (
+    ["driving_query_reduction", "grasping_query_reduction", "needle_query_reduction"]
+    + [
+        f"fig6_{m}_{s}"
+        for m in ("miss_rate", "query_rate")
+        for s in ("confidence", "mmd", "qbc", "novelty", "shiv")
+    ]
+    + [
+        f"table1_{m}_sigma_{s}"
+        for m in ("performance", "labels")
+        for s in (1, 50, 150, 200, 250, 350)
+    ]
+)
+ARTIFACT_FILES = [
+    "fig5_needle.csv",
+    "fig5_needle.png",
+    "fig5_needle_reduction.csv",
+    "summary.csv",
+    "REPORT.md",
+]
+
+
+# --- planning -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("name", "paper_runs", "quick_runs"),
+    [
+        ("fig3_driving", 80, 2 * QUICK_SEEDS),
+        ("fig4_grasping", 16, 2 * QUICK_SEEDS),
+        ("fig5_needle", 80, 2 * QUICK_SEEDS),
+        ("fig6_query_selection", 50, QUICK_SEEDS),
+        ("table1_sigma_sensitivity", 240, 6 * QUICK_SEEDS),
+    ],
+)
+def test_plans_count_the_jobs_of_each_sweep(tmp_path, name, paper_runs, quick_runs):
+    paper = plan_sweep(name, "paper", tmp_path, "joblib", None, [])
+    quick = plan_sweep(name, "quick", tmp_path, "joblib", None, [])
+    assert (paper.n_runs, quick.n_runs) == (paper_runs, quick_runs)
+    assert paper.sweep_dir == (tmp_path / "paper" / name).resolve()
+    assert quick.sweep_dir == (tmp_path / "quick" / name).resolve()
+    assert f"hydra.sweep.dir={quick.sweep_dir}" in quick.overrides
+    assert "hydra/launcher=joblib" in quick.overrides
+    assert "~hydra.callbacks.aggregate" in quick.overrides
+    assert any(o.startswith("hydra.sweep.subdir=") and "seed${seed}" in o for o in quick.overrides)
+
+
+def test_seed_override_keeps_the_sweeps_first_seed_and_gets_its_own_directory(tmp_path):
+    plan = plan_sweep("fig6_query_selection", "quick", tmp_path, "ray", 2, ["a=b"])
+    assert "hydra.sweeper.params.seed='range(1000,1002)'" in plan.overrides
+    assert plan.sweep_dir.parent.name == "quick-2seeds"
+    assert plan.n_runs == 2
+    assert plan.overrides[-1] == "a=b"
+
+
+def test_bad_arguments_fail_with_a_message(capsys):
+    assert main(["--scale", "quick", "--only", "fig9"]) == 2
+    assert "fig9" in capsys.readouterr().err
+    assert main(["--scale", "quick", "--seeds", "0"]) == 2
+    with pytest.raises(SystemExit):
+        main(["--scale", "huge"])
+
+
+# --- summary and report on synthetic results --------------------------------------------
+
+
+def write_run(directory: Path, rows: list[dict]) -> None:
+    directory.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(directory / "results.csv", index=False)
+
+
+def learning_runs(root: Path, domain: str, seeds: int = 4) -> None:
+    per_label = {"dagger": 100, "shiv": 35}
+    for method, step in per_label.items():
+        for s in range(seeds):
+            costs = [10.0, 6.0 - 0.2 * s, 2.0, 1.0, 1.0]
+            rows = [
+                {
+                    "domain": domain,
+                    "method": method,
+                    "seed": s,
+                    "iteration": k,
+                    "states_labeled": k * step,
+                    "cost": c + 0.1 * s,
+                    "supervisor_cost": 1.0 + 0.1 * s,
+                    "horizon": 40,
+                    "feature_dim": 16,
+                    "d0_size": 80,
+                    "wall_time_s": 0.1,
+                }
+                for k, c in enumerate(costs)
+            ]
+            write_run(root / method / f"seed{s}", rows)
+
+
+def fig6_runs(root: Path, seeds: int = 4) -> None:
+    base = {"confidence": 60, "mmd": 44, "qbc": 41, "novelty": 22, "shiv": 14}
+    for s in range(seeds):
+        rows = [
+            {
+                "selector": name,
+                "seed": 1000 + s,
+                "miss_rate": miss + s,
+                "query_rate": 100 - miss - s,
+                "n_truly_risky": 20,
+                "n_states": 60,
+                "horizon": 60,
+                "feature_dim": 27225,
+                "d0_size": 120,
+            }
+            for name, miss in base.items()
+        ]
+        write_run(root / f"seed{1000 + s}", rows)
+
+
+def table1_runs(root: Path, seeds: int = 4) -> None:
+    for sigma in (1, 50, 150, 200, 250, 350):
+        for s in range(seeds):
+            rows = [
+                {
+                    "method": "shiv",
+                    "method.sigma": float(sigma),
+                    "seed": s,
+                    "iteration": k,
+                    "states_labeled": k * (400 - sigma),
+                    "cost": max(1.0, 10.0 - k * (3 - sigma / 200)) + 0.1 * s,
+                    "supervisor_cost": 1.0,
+                    "horizon": 60,
+                    "feature_dim": 27225,
+                    "d0_size": 120,
+                }
+                for k in range(3)
+            ]
+            write_run(root / f"sigma{float(sigma)}" / f"seed{s}", rows)
+
+
+@pytest.fixture
+def synthetic(tmp_path):
+    """Sweep directories of all five artifacts with fake runs, aggregated into ``out``."""
+    sweeps = {name: tmp_path / "sweeps" / name for name in SWEEPS}
+    learning_runs(sweeps["fig3_driving"], "driving")
+    learning_runs(sweeps["fig4_grasping"], "grasping")
+    learning_runs(sweeps["fig5_needle"], "needle")
+    fig6_runs(sweeps["fig6_query_selection"])
+    table1_runs(sweeps["table1_sigma_sensitivity"])
+    out = tmp_path / "out"
+    for name, directory in sweeps.items():
+        aggregate(name, directory, out)
+    return out, sweeps
+
+
+def test_summary_has_every_quantity_with_the_paper_value(synthetic):
+    out, sweeps = synthetic
+    summary = build_summary(out, sweeps, "quick")
+    assert list(summary.columns) == COLUMNS
+    assert list(summary["quantity"]) == QUANTITIES
+    assert (summary["scale"] == "quick").all()
+    paper = summary.set_index("quantity")["paper"]
+    assert paper["driving_query_reduction"] == 0.71
+    assert paper["fig6_miss_rate_shiv"] == 15
+    assert paper["table1_labels_sigma_350"] == 521
+    assert math.isnan(paper["fig6_query_rate_shiv"])
+    measured = summary.dropna(subset=["ours", "ci_low", "ci_high"])
+    assert len(measured) == len(summary)
+    assert (measured["ci_low"] <= measured["ours"] + 1e-9).all()
+    assert (measured["ours"] <= measured["ci_high"] + 1e-9).all()
+    ours = summary.set_index("quantity")["ours"]
+    assert ours["fig6_miss_rate_shiv"] == pytest.approx(14 + 1.5)
+    assert ours["needle_query_reduction"] > 0.5
+
+
+def test_summary_and_report_are_reproducible_and_honest_about_missing_sweeps(synthetic):
+    out, sweeps = synthetic
+    first = build_summary(out, sweeps, "quick")
+    pd.testing.assert_frame_equal(first, build_summary(out, sweeps, "quick"))
+    partial = {"fig5_needle": sweeps["fig5_needle"]}
+    summary = build_summary(out, partial, "paper")
+    assert summary.loc[summary["quantity"] != "needle_query_reduction", "ours"].isna().all()
+    assert (summary["scale"] == "paper").all()
+
+
+def test_report_embeds_figures_and_compares_every_artifact(synthetic):
+    out, sweeps = synthetic
+    summary = build_summary(out, sweeps, "quick")
+    text = write_report(out, summary, sweeps, "quick").read_text()
+    for png in ("fig3_driving", "fig4_grasping", "fig5_needle", "fig6_query_selection"):
+        assert f"]({png}.png)" in text
+    assert "| sigma |" in text
+    assert "scale=quick" in text
+    assert "within our 95 % interval" in text or "outside our 95 % interval" in text
+    assert "of 5 paper miss rates" in text
+    assert "of 6 paper performances" in text
+    assert "27225-dimensional HOG" not in text  # fig3's runs are the fake needle-sized ones
+    assert "16-dimensional HOG" in text
+    assert "nan" not in text.lower().replace("n/a", "")
+    assert write_report(out, summary, sweeps, "quick").read_text() == text
+
+
+def test_bootstrap_mean_is_seeded_and_needs_two_values():
+    values = np.arange(10.0)
+    assert bootstrap_mean(values) == bootstrap_mean(values)
+    low, high = bootstrap_mean(values)
+    assert low < values.mean() < high
+    assert all(math.isnan(v) for v in bootstrap_mean([1.0, float("nan")]))
+
+
+# --- the real pipeline --------------------------------------------------------------------
+
+
+def artifact_bytes(out: Path) -> dict[str, bytes]:
+    return {name: (out / name).read_bytes() for name in ARTIFACT_FILES}
+
+
+def run_stats(out: Path) -> dict[Path, tuple[int, int]]:
+    return {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.rglob("results.csv")}
+
+
+def test_rerun_does_not_recompute_finished_runs(tmp_path):
+    out = tmp_path / "paper"
+    args = {"scale": "quick", "out": out, "only": ["fig5_needle"], "seeds": 1, "progress": False}
+    assert reproduce(**args) == 0
+    finished = run_stats(out / "sweeps")
+    assert len(finished) == 2
+    before = artifact_bytes(out)
+    assert reproduce(**args) == 0
+    assert run_stats(out / "sweeps") == finished
+    assert artifact_bytes(out) == before
+    summary = pd.read_csv(out / "summary.csv")
+    assert (summary["scale"] == "quick").all()
+    assert "needle_query_reduction" in set(summary["quantity"])
+
+
+def children(pid: int) -> list[int]:
+    """Direct children of ``pid`` (Linux /proc)."""
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(c) for c in path.read_text().split()] if path.exists() else []
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
+def test_hard_kill_mid_sweep_then_resume_equals_an_uninterrupted_run(tmp_path):
+    """Kill -9 the reproduction and every sweep process once the first run has finished."""
+    reference = tmp_path / "reference"
+    args = ["--scale", "quick", "--only", "fig5_needle", "--seeds", "2"]
+    assert main([*args, "--out", str(reference)]) == 0
+
+    out = tmp_path / "interrupted"
+    command = [sys.executable, "-m", "shiv.experiments.reproduce", *args, "--out", str(out)]
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 240
+    while not list(out.rglob("results.csv")) and time.monotonic() < deadline:
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        time.sleep(0.05)
+    sweep_groups = children(proc.pid)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    for group in sweep_groups:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(group, signal.SIGKILL)
+    time.sleep(0.5)
+    survived = run_stats(out / "sweeps")
+    assert 1 <= len(survived) < 4, "the kill came too late to test anything"
+    assert not (out / "summary.csv").exists()
+
+    assert main([*args, "--out", str(out)]) == 0
+    after = run_stats(out / "sweeps")
+    assert len(after) == 4
+    assert all(after[p] == stat for p, stat in survived.items())
+    assert artifact_bytes(out) == artifact_bytes(reference)
