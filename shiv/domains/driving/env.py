@@ -60,8 +60,9 @@ class DrivingEnv(ShivEnv):
         policy), with 3 degrees it drifts off the straights too (~20), which opens the gap
         between an untrained policy and the supervisor that Fig. 3 measures.
     view, render_size, view_extent, car_length:
-        The bird's-eye frame (see :mod:`shiv.domains.driving.render`): car-centred and
-        heading-aligned (``"car"``, default) or the whole track (``"track"``); frame side in
+        The bird's-eye frame (see :mod:`shiv.domains.driving.render` for why the default is
+        ``"car_north"``, car-centred and north up; ``"car"`` also turns it with the car,
+        ``"track"`` shows the whole track); frame side in
         pixels (125 * 2**k); width of the car-centred window in world units; length of the drawn
         car in world units.
     hog_win_size, hog_block_size, hog_block_stride, hog_cell_size, hog_nbins, hog_win_stride:
@@ -89,10 +90,10 @@ class DrivingEnv(ShivEnv):
         track_points: int = 10,
         speed: float = 1.0,
         heading_noise_deg: float = 3.0,
-        view: str = "car",
+        view: str = "car_north",
         render_size: int = 250,
         view_extent: float = 30.0,
-        car_length: float = 2.0,
+        car_length: float = 4.0,
         hog_win_size: int = 40,
         hog_block_size: int = 8,
         hog_block_stride: int = 8,

@@ -6,9 +6,11 @@ search a finite amount a time ahead in the game and is prone to error". This pla
 every sequence of ``depth`` steering actions (3**depth leaves, vectorised, geometry only: no
 rendering), then continues each leaf straight ahead for ``coast`` more frames, and scores it
 by the arc length gained along the track minus a penalty on the distance from the centre
-line, with a large penalty for leaving the road. Its first action is returned. A short
-horizon cannot see far enough ahead to set up the sharpest corners, so it crashes now and
-then, like the paper's supervisor (5.9 crashes a lap).
+line, with a large penalty for leaving the road. Its first action is returned. It plans on
+the noiseless dynamics; with a short horizon (default 2 frames) and the simulator's heading
+disturbance it drifts to the road's edge and cannot always recover, so it crashes now and
+then, like the paper's supervisor (5.9 crashes a lap; ours ~1.3 with the defaults, see
+``benchmarks/driving_supervisor.py``).
 """
 
 from __future__ import annotations
@@ -45,12 +47,12 @@ class SearchSupervisor:
     def __init__(
         self,
         track: Track,
-        depth: int = 3,
-        coast: int = 4,
+        depth: int = 2,
+        coast: int = 0,
         speed: float = 1.0,
         steer_degrees: tuple[float, ...] = STEER_DEGREES,
         crash_penalty: float = 100.0,
-        centre_weight: float = 0.5,
+        centre_weight: float = 0.0,
     ) -> None:
         if depth < 1:
             raise ValueError(f"depth must be >= 1, got {depth}")
