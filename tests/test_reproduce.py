@@ -1,9 +1,11 @@
 """``reproduce``: sweep plans, summary.csv, REPORT.md, and that an interrupted run resumes.
 
 The planning, summary and report tests use synthetic results and take well under a second.
-``test_rerun_does_not_recompute_finished_runs`` drives the real pipeline on the smallest
-sweep (needle, quick, one seed: two runs); the kill-and-resume test is the long version with
-a hard kill mid-sweep, marked slow.
+``test_killed_reproduction_resumes_without_recomputing`` drives the real pipeline on the
+smallest sweep (needle, quick, one seed: two runs, one at a time), kills it and everything it
+started with SIGKILL after the first run, resumes it, and checks that the finished run was not
+redone and that every artifact equals, byte for byte, that of an uninterrupted run. The slow
+variant does the same to a parallel sweep of four runs.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import pytest
 from shiv.experiments.artifacts import aggregate
 from shiv.experiments.measures import bootstrap_mean
 from shiv.experiments.report import write_report
-from shiv.experiments.reproduce import QUICK_SEEDS, SWEEPS, main, plan_sweep, reproduce
+from shiv.experiments.reproduce import QUICK_SEEDS, SWEEPS, main, plan_sweep
 from shiv.experiments.summary import COLUMNS, build_summary
 
 QUANTITIES = (
@@ -243,37 +245,14 @@ def run_stats(out: Path) -> dict[Path, tuple[int, int]]:
     return {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.rglob("results.csv")}
 
 
-def test_rerun_does_not_recompute_finished_runs(tmp_path):
-    out = tmp_path / "paper"
-    args = {"scale": "quick", "out": out, "only": ["fig5_needle"], "seeds": 1, "progress": False}
-    assert reproduce(**args) == 0
-    finished = run_stats(out / "sweeps")
-    assert len(finished) == 2
-    before = artifact_bytes(out)
-    assert reproduce(**args) == 0
-    assert run_stats(out / "sweeps") == finished
-    assert artifact_bytes(out) == before
-    summary = pd.read_csv(out / "summary.csv")
-    assert (summary["scale"] == "quick").all()
-    assert "needle_query_reduction" in set(summary["quantity"])
-
-
 def children(pid: int) -> list[int]:
     """Direct children of ``pid`` (Linux /proc)."""
     path = Path(f"/proc/{pid}/task/{pid}/children")
     return [int(c) for c in path.read_text().split()] if path.exists() else []
 
 
-@pytest.mark.slow
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
-def test_hard_kill_mid_sweep_then_resume_equals_an_uninterrupted_run(tmp_path):
-    """Kill -9 the reproduction and every sweep process once the first run has finished."""
-    reference = tmp_path / "reference"
-    args = ["--scale", "quick", "--only", "fig5_needle", "--seeds", "2"]
-    assert main([*args, "--out", str(reference)]) == 0
-
-    out = tmp_path / "interrupted"
-    command = [sys.executable, "-m", "shiv.experiments.reproduce", *args, "--out", str(out)]
+def kill_after_first_run(command: list[str], out: Path) -> dict[Path, tuple[int, int]]:
+    """Start ``command``; once a run has finished, kill -9 it and every sweep process."""
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 240
     while not list(out.rglob("results.csv")) and time.monotonic() < deadline:
@@ -286,12 +265,38 @@ def test_hard_kill_mid_sweep_then_resume_equals_an_uninterrupted_run(tmp_path):
         with contextlib.suppress(ProcessLookupError):
             os.killpg(group, signal.SIGKILL)
     time.sleep(0.5)
-    survived = run_stats(out / "sweeps")
-    assert 1 <= len(survived) < 4, "the kill came too late to test anything"
+    return run_stats(out / "sweeps")
+
+
+def resume_equals_uninterrupted(tmp_path: Path, args: list[str], n_runs: int) -> None:
+    reference = tmp_path / "reference"
+    assert main([*args, "--out", str(reference)]) == 0
+    out = tmp_path / "interrupted"
+    command = [sys.executable, "-m", "shiv.experiments.reproduce", *args, "--out", str(out)]
+    survived = kill_after_first_run(command, out)
+    assert 1 <= len(survived) < n_runs, "the kill came too late to test anything"
     assert not (out / "summary.csv").exists()
 
     assert main([*args, "--out", str(out)]) == 0
     after = run_stats(out / "sweeps")
-    assert len(after) == 4
-    assert all(after[p] == stat for p, stat in survived.items())
+    assert len(after) == n_runs
+    assert all(after[p] == stat for p, stat in survived.items()), "a finished run was redone"
     assert artifact_bytes(out) == artifact_bytes(reference)
+    summary = pd.read_csv(out / "summary.csv")
+    assert (summary["scale"] == "quick").all()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
+def test_killed_reproduction_resumes_without_recomputing(tmp_path):
+    """Two needle runs one after the other; kill -9 everything after the first."""
+    args = ["--scale", "quick", "--only", "fig5_needle", "--seeds", "1", "hydra.launcher.n_jobs=1"]
+    resume_equals_uninterrupted(tmp_path, args, n_runs=2)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
+def test_hard_kill_of_a_parallel_sweep_then_resume(tmp_path):
+    """Four needle runs on every core; kill -9 everything once the first has finished."""
+    resume_equals_uninterrupted(
+        tmp_path, ["--scale", "quick", "--only", "fig5_needle", "--seeds", "2"], n_runs=4
+    )
