@@ -37,7 +37,7 @@ def sweep_through(launcher: str, out: Path, *overrides: str) -> None:
 def test_sweep_on_local_ray(tmp_path, monkeypatch):
     pytest.importorskip("hydra_plugins.hydra_ray_launcher.ray_launcher")
     monkeypatch.delenv("RAY_ADDRESS", raising=False)
-    sweep_through("ray", tmp_path / "paper", "hydra.launcher.ray.init.num_cpus=2")
+    sweep_through("ray", tmp_path / "paper", "+hydra.launcher.ray.init.num_cpus=2")
 
 
 def test_sweep_on_submitit_local(tmp_path):
