@@ -1,5 +1,6 @@
 # @package _global_
 # Surgical needle insertion in SE(3) (paper Sec. VI-A.3, Fig. 5).
+# State: the 4x4 pose flattened (16), control: a twist in se(3) (cm, rad), cost: final distance (cm).
 defaults:
   - /schema/domain/domain@domain
   - override /policy: kernel_ridge
@@ -9,13 +10,25 @@ domain:
   name: needle
   env:
     _target_: shiv.domains.needle.NeedleEnv
+    horizon: ${horizon}
+    demo_horizon: ${demo_horizon}
+    control_magnitude: 0.042      # ||c_D||: the measured mean control of the demonstrations
+    demo_speed: 0.05
+    approach_radius: 0.25         # expert and demonstrator slow down inside this distance (cm)
+    start_distance: 3.0           # P0 to P_G (cm)
+    start_rotation_deg: 30.0
+    trial_start_variance: 0.1     # start translation ~ N(nominal, 0.1 I) per trial (cm^2)
+    episode_start_std: 0.02
+    noise_translation: 0.02       # process noise (cm, rad)
+    noise_rotation: 0.005
+    label_noise_std: 0.002        # supervisor label noise (Sec. V-B)
   iterations: 20
-  horizon: 80
-  demo_episodes: 3
+  horizon: 120
+  demo_episodes: 3                # three demonstrations of 80 steps: |D0| = 240
   demo_horizon: 80
   sigma: 2.0
   sigma_r: 1.0
-  eps: null
+  eps: null                       # median training L2 error
   quick:
     iterations: 3
     horizon: 40
