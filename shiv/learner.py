@@ -16,9 +16,10 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from shiv.domains.base import ShivEnv
-from shiv.policies import fit_policy, surrogate_loss
+from shiv.policies import fit_policy
 from shiv.rollout import Trajectory, policy_controller, rollout
 from shiv.seeding import derive_seed
+from shiv.selectors.losses import surrogate_loss
 from shiv.supervisor import Supervisor, stack_controls
 
 

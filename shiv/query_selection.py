@@ -27,6 +27,7 @@ from shiv.rollout import policy_controller, rollout
 from shiv.run import build_env, collect_demonstrations, parameter_columns
 from shiv.run_identity import config_fingerprint, finished_results
 from shiv.seeding import derive_seed
+from shiv.selectors.losses import surrogate_loss
 from shiv.supervisor import Supervisor, stack_controls
 
 
@@ -42,18 +43,6 @@ def selector_from_schema(cfg: DictConfig, name: str, engine: Any) -> Any:
     if "random_state" in selector.get_params():
         selector.set_params(random_state=derive_seed(int(cfg.seed), "selector"))
     return selector
-
-
-def truly_risky(
-    policy: Any, predicted: np.ndarray, supervised: np.ndarray, eps: float
-) -> np.ndarray:
-    """States where the policy's control is wrong by the surrogate loss (paper Eq. 4)."""
-    if is_classifier(policy):
-        return predicted != supervised
-    errors = np.linalg.norm(
-        predicted.reshape(len(predicted), -1) - supervised.reshape(len(predicted), -1), axis=1
-    )
-    return errors > eps
 
 
 def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
@@ -73,13 +62,8 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
         env, policy_controller(policy), cfg.horizon, derive_seed(seed, "rollout", 0)
     )
     supervised = stack_controls(Supervisor(env).label(trajectory.snapshots))
-    predicted = np.asarray(policy.predict(trajectory.features))
-    if is_classifier(policy):
-        eps = 0.0
-    else:
-        train_pred = np.asarray(policy.predict(X0)).reshape(len(X0), -1)
-        eps = float(np.median(np.linalg.norm(train_pred - U0.reshape(len(X0), -1), axis=1)))
-    risky_truth = truly_risky(policy, predicted, supervised, eps)
+    eps = 0.0 if is_classifier(policy) else float(np.median(surrogate_loss(policy, X0, U0)))
+    risky_truth = surrogate_loss(policy, trajectory.features, supervised) > eps
     engine = KernelEngine()
     params = parameter_columns(cfg)
     rows = []
