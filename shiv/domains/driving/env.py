@@ -56,8 +56,8 @@ class DrivingEnv(ShivEnv):
     heading_noise_deg:
         Std of the per-frame Gaussian heading disturbance (drawn from ``self.np_random``).
         The paper's dynamics are noiseless; without noise a car that never steers only
-        crashes at the corners (~7 crashes in 700 frames, barely worse than a trained
-        policy), with 3 degrees it drifts off the straights too (~20), which opens the gap
+        crashes at the corners (~6 crashes in 700 frames, barely worse than a trained
+        policy), with 3 degrees it drifts off the straights too (~24), which opens the gap
         between an untrained policy and the supervisor that Fig. 3 measures.
     view, render_size, view_extent, car_length:
         The bird's-eye frame (see :mod:`shiv.domains.driving.render` for why the default is
@@ -153,7 +153,6 @@ class DrivingEnv(ShivEnv):
         self.observation_space = spaces.Box(0.0, 1.0, shape=(self.features.dim,), dtype=np.float32)
         self.start_s = float(self.track.lengths[0] / 2)
         self._state = self.simulator.start_state(self.start_s)
-        self._episode_start = self._state
 
     def _observe(self) -> np.ndarray:
         return self.features(self.renderer.frame(self._state))
@@ -178,7 +177,6 @@ class DrivingEnv(ShivEnv):
             lateral=rng.uniform(-self.start_lateral, self.start_lateral),
             heading_offset=rng.uniform(-self.start_heading, self.start_heading),
         )
-        self._episode_start = self._state
         return self._observe(), self._info()
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -218,7 +216,7 @@ class DrivingEnv(ShivEnv):
 
     def episode_cost(self) -> float:
         """Crashes since the last reset (paper Fig. 3's performance measure)."""
-        return float(self._state.crashes - self._episode_start.crashes)
+        return float(self._state.crashes)
 
     def observation_frame(self, state: DrivingSnapshot | None = None) -> np.ndarray:
         """The 125x125 RGB frame the policy's HOG features come from."""
