@@ -75,11 +75,12 @@ class GraspingEnv(ShivEnv):
         Whether the supervisor's labels carry the same human noise as the demonstrations.
     position_unit, joint_angle_unit:
         Units of the observation: object positions are reported in multiples of
-        ``position_unit`` table units (default 10: decimetres, the table is 10 wide) and
-        joint angles in multiples of ``joint_angle_unit`` radians (default 0.1); object
-        angles stay in radians. They set the length scales the policy's kernel sees:
-        ``KernelRidge(kernel='rbf')`` with its default gamma = 1 / 22 learns from these
-        units but not from raw centimetres and radians (see the learnability benchmark).
+        ``position_unit`` table units (default 4: the table is 25 wide) and joint angles in
+        multiples of ``joint_angle_unit`` radians (default 0.05); object angles stay in
+        radians. They set the length scales the policy's kernel sees:
+        ``KernelRidge(kernel='rbf')`` with its default gamma = 1 / 22 learns something from
+        these units but nothing from raw centimetres and radians (see
+        ``benchmarks/grasping_learnability.py``).
     render_mode:
         ``None`` or ``"rgb_array"``.
     """
@@ -101,8 +102,8 @@ class GraspingEnv(ShivEnv):
         noise_corr: float = 0.85,
         hesitation_prob: float = 0.03,
         expert_noise: bool = True,
-        position_unit: float = 10.0,
-        joint_angle_unit: float = 0.1,
+        position_unit: float = 4.0,
+        joint_angle_unit: float = 0.05,
         render_mode: str | None = None,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
