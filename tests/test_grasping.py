@@ -152,3 +152,18 @@ def test_pictures_and_render(tmp_path):
     assert paths and all(p.exists() and p.suffix == ".png" for p in paths)
     img = env.render()
     assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
+
+
+def test_expert_gives_valid_control_from_arbitrary_states():
+    env = GraspingEnv(trial_seed=3)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    geom = env.geom
+    for _ in range(50):
+        state = env.get_state()
+        state["physics"]["q"] = rng.uniform(geom.joint_lower, geom.joint_upper)
+        state["physics"]["closure"] = np.array(rng.uniform(0.0, 1.0))
+        env.set_state(state)
+        u = env.expert_action()
+        assert u.shape == (3,) and np.all(np.isfinite(u))
+        assert env.action_space.contains(u)
