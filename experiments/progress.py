@@ -9,6 +9,7 @@ itself off when stderr is not a terminal; the per-run bars are the runs' own.
 
 from __future__ import annotations
 
+import sys
 import threading
 from collections.abc import Sequence
 from pathlib import Path
@@ -64,6 +65,10 @@ class SweepProgress:
         """Show which sweep is running beside the bar."""
         if self._bar is not None:
             self._bar.set_postfix_str(text, refresh=True)
+
+    def write(self, text: str) -> None:
+        """Print a line to stderr above the bar (plainly when the bar is off)."""
+        tqdm.write(text, file=sys.stderr)
 
     def refresh(self) -> int:
         """Recount the finished runs now; return the count."""

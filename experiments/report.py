@@ -79,7 +79,7 @@ def fmt(value: float, quantity: str) -> str:
     if not _finite(value):
         return "n/a"
     if quantity.endswith("query_reduction"):
-        return f"{100 * value:.0f} %"
+        return f"{100 * value:.1f} %"
     if quantity.startswith("fig6_"):
         return f"{value:.1f} %"
     if quantity.startswith("table1_labels"):
@@ -90,7 +90,7 @@ def fmt(value: float, quantity: str) -> str:
 def points(diff: float, quantity: str) -> str:
     """A difference in the quantity's unit: percentage points for fractions and rates."""
     if quantity.endswith("query_reduction"):
-        return f"{100 * abs(diff):.0f} points"
+        return f"{100 * abs(diff):.1f} points"
     if quantity.startswith("fig6_"):
         return f"{abs(diff):.1f} points"
     if quantity.startswith("table1_labels"):
@@ -152,7 +152,7 @@ def reduction_sentence(row: pd.Series, reduction_csv: Path, results: pd.DataFram
         if not reduction_csv.is_file():
             return "The sweep produced no results, so there is nothing to compare."
         if (why := undefined_performance(results)) is not None:
-            return f"No reduction is measurable: {why} (paper: {fmt(row['paper'], q)})."
+            return f"No reduction is measurable because {why} (paper: {fmt(row['paper'], q)})."
         head = pd.read_csv(reduction_csv).iloc[0]
         missing = [m for m in ("SHIV", "DAgger") if not _finite(head.get(f"labels_{m.lower()}"))]
         who = (

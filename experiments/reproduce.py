@@ -246,10 +246,9 @@ def reproduce(
                 code = run_sweep(plan, out / "logs" / f"{plan.name}.log", env)
                 finished = bar.refresh()
                 status = "done" if code == 0 else f"FAILED (exit {code})"
-                print(
+                bar.write(
                     f"reproduce: {plan.name} {status} in {time.perf_counter() - t0:.0f} s; "
-                    f"{finished}/{total} runs finished",
-                    file=sys.stderr,
+                    f"{finished}/{total} runs finished"
                 )
                 if code == 0:
                     done[plan.name] = plan.sweep_dir
