@@ -108,8 +108,8 @@ class ScriptedReacher:
     corridor: float = 3.0
     funnel: float = 0.3
     clearance: float = 2.0
-    close_depth: float = 2.5
-    close_lateral: float = 3.0
+    close_depth: float = 3.5
+    close_lateral: float = 4.0
 
     def _avoid(self, ee: np.ndarray, goal: np.ndarray, state: PhysicsState) -> np.ndarray:
         """Heading towards ``goal``, turned around the nearest box whose inflated disc blocks it.
