@@ -122,7 +122,7 @@ def quantity_table(rows: pd.DataFrame) -> str:
         q = row["quantity"]
         interval = (
             f"[{fmt(row['ci_low'], q)}, {fmt(row['ci_high'], q)}]"
-            if _finite(row["ci_low"])
+            if _finite(row["ci_low"]) and _finite(row["ours"])
             else "n/a"
         )
         lines.append(
