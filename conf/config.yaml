@@ -7,8 +7,8 @@ defaults:
   - domain: needle
   - method: shiv
   - scale: paper
-  - sweep: none
   - _self_
+  - sweep: none           # after _self_: a sweep's hydra.sweep.dir and settings win
 
 seed: 0
 

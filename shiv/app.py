@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import warnings
 
 import hydra
 from omegaconf import DictConfig
@@ -10,6 +11,10 @@ from omegaconf import DictConfig
 from shiv.config import ConfigError, register_configs, validate
 
 register_configs()
+# Our conf/hydra/launcher/ray.yaml extends the plugin's schema on purpose (local Ray by default).
+warnings.filterwarnings(
+    "ignore", message=r"(?s).*'hydra/launcher/ray' is validated against ConfigStore schema.*"
+)
 
 
 @hydra.main(config_path="pkg://shiv.conf", config_name="config", version_base="1.3")

@@ -37,6 +37,14 @@ class ScaleSizes:
 
 
 @dataclass
+class KernelConfig:
+    """The run's kernel engine: storage precision and the standardisation floor."""
+
+    dtype: str = "float64"
+    min_scale: float = 0.0
+
+
+@dataclass
 class DomainConfig(ScaleSizes):
     """A task: its environment and its paper parameters (paper Sec. VI-A).
 
@@ -52,6 +60,7 @@ class DomainConfig(ScaleSizes):
     eps: float | None = None
     stop_cost: float | None = None
     supervisor_episodes: int = 1
+    kernel: KernelConfig = field(default_factory=KernelConfig)
     quick: ScaleSizes = field(default_factory=ScaleSizes)
 
 
@@ -203,6 +212,14 @@ def validate(cfg: DictConfig) -> None:
             f"selector names from {sorted(METHOD_SCHEMAS)}",
         )
     _require(cfg.seed >= 0, "seed", cfg.seed, "an integer >= 0")
+    kernel = cfg.domain.kernel
+    _require(
+        kernel.dtype in ("float64", "float32"),
+        "domain.kernel.dtype",
+        kernel.dtype,
+        "'float64' or 'float32'",
+    )
+    _require(kernel.min_scale >= 0, "domain.kernel.min_scale", kernel.min_scale, "a value >= 0")
     method = cfg.method
     for key in ("sigma", "sigma_r"):
         if key in method:

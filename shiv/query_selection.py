@@ -64,7 +64,7 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
     supervised = stack_controls(Supervisor(env).label(trajectory.snapshots))
     eps = 0.0 if is_classifier(policy) else float(np.median(surrogate_loss(policy, X0, U0)))
     risky_truth = surrogate_loss(policy, trajectory.features, supervised) > eps
-    engine = KernelEngine()
+    engine = KernelEngine(**cfg.domain.kernel)
     params = parameter_columns(cfg)
     rows = []
     for name in cfg.query_selection.methods:

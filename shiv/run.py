@@ -52,7 +52,7 @@ def build_selector(cfg: DictConfig) -> Any:
     if "engine" in selector.get_params():
         from shiv.kernels import KernelEngine
 
-        selector.set_params(engine=KernelEngine())
+        selector.set_params(engine=KernelEngine(**cfg.domain.kernel))
     if "random_state" in selector.get_params():
         selector.set_params(random_state=derive_seed(int(cfg.seed), "selector"))
     return selector

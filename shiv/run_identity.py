@@ -1,33 +1,46 @@
 """A run is identified by its resolved config, so finished runs are never recomputed.
 
 The fingerprint hashes every resolved config value that can change a result (bookkeeping
-such as the output directory or the progress bar excluded) together with the package
-version. ``results.csv`` carries it in a ``config_hash`` column and is written atomically as
-a run's last step, so a results file whose hash matches is a finished run of exactly this
-config; a half-finished run has no results file, and a changed parameter has another hash.
+such as the output directory or the progress bar excluded) together with the source of the
+``shiv`` package, so a code change re-runs too. ``results.csv`` carries it in a
+``config_hash`` column and is written atomically as a run's last step, so a results file
+whose hash matches is a finished run of exactly this config and code; a half-finished run
+has no results file, and a changed parameter has another hash.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+from functools import cache
 from pathlib import Path
 
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from shiv import __version__
+import shiv
 from shiv.results import RESULTS_FILE
 
 #: Top-level keys that do not change what a run computes.
 BOOKKEEPING = ("output_dir", "progress", "pictures", "resume", "sweep")
 
 
+@cache
+def code_fingerprint() -> str:
+    """A hash of every Python source file of the installed ``shiv`` package."""
+    root = Path(shiv.__file__).parent
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
 def config_fingerprint(cfg: DictConfig) -> str:
-    """A short stable hash of the result-relevant resolved config."""
+    """A short stable hash of the result-relevant resolved config and of the code."""
     keys = [k for k in cfg if k not in BOOKKEEPING]
     resolved = OmegaConf.to_container(OmegaConf.masked_copy(cfg, keys), resolve=True)
-    text = json.dumps({"config": resolved, "version": __version__}, sort_keys=True, default=str)
+    text = json.dumps({"config": resolved, "code": code_fingerprint()}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -223,3 +223,13 @@ def test_scored_rows_appended_after_other_growth_are_recomputed_correctly(small)
     Z = engine.transform(grown)
     np.testing.assert_allclose(engine.sqdist_, brute_sqdist(Z, Z), atol=1e-9)
     assert engine.capacity >= engine.n_rows
+
+
+def test_min_scale_floors_the_standardisation():
+    from shiv.kernels import fit_standardisation
+
+    X = np.array([[0.0, 0.0, 5.0], [0.01, 2.0, 5.0], [0.02, 4.0, 5.0]])
+    _, scale = fit_standardisation(X)
+    assert scale[0] < 0.1 and scale[2] == 1.0
+    _, floored = fit_standardisation(X, min_scale=0.5)
+    np.testing.assert_allclose(floored, [0.5, scale[1], 1.0])

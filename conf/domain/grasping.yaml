@@ -1,5 +1,8 @@
 # @package _global_
 # Grasping in clutter with a 4-DOF arm in pymunk (paper Sec. VI-A.2, Fig. 4).
+# State (22): poses of the target and five obstacles, three joint angles, gripper closure.
+# Control: end-effector velocity (vx, vy) in [-1, 1]^2 and close (>= 0.5 closes).
+# Cost: objects knocked off + 10 x (target not grasped at the end).
 defaults:
   - /schema/domain/domain@domain
   - override /policy: kernel_ridge
@@ -9,16 +12,25 @@ domain:
   name: grasping
   env:
     _target_: shiv.domains.grasping.GraspingEnv
-  iterations: 10
-  horizon: 150
-  demo_episodes: 1
-  demo_horizon: 150
+    max_steps: ${horizon}         # an episode also ends once the grasp has been held
+    target_std: 0.03              # target position ~ N(nominal, (3 % of the table width)^2)
+    speed: 12.0                   # end-effector speed at |u| = 1 (table units per second)
+    damping: 0.05                 # velocity kept per second: table friction
+    noise_std: 0.2                # demonstrator: smooth (AR(1)) velocity noise ...
+    noise_corr: 0.85
+    hesitation_prob: 0.03         # ... and occasional hesitation
+    position_unit: 4.0            # observation units KernelRidge's default gamma can learn from
+    joint_angle_unit: 0.05
+  iterations: 10                  # a cap: learning stops once a roll-out costs 0 (the paper)
+  stop_cost: 0.0
+  horizon: 200
+  demo_episodes: 1                # one demonstration
+  demo_horizon: 200
   sigma: 6.0
   sigma_r: 5.0
-  eps: null
-  stop_cost: 0.0
+  eps: null                       # median training L2 error
   quick:
     iterations: 2
-    horizon: 40
+    horizon: 200
     demo_episodes: 1
-    demo_horizon: 40
+    demo_horizon: 200

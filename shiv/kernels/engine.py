@@ -104,6 +104,9 @@ class KernelEngine:
         re-scoring the same batch (e.g. several selectors on one roll-out, Fig. 6) and
         appending scored states to D (the learner's aggregation step) reuse them.
         0 disables the cache.
+    min_scale : float, default 0
+        Floor of every dimension's standardisation scale (in feature units); see
+        :func:`shiv.kernels.fit_standardisation`.
 
     Behaviour
     ---------
@@ -131,15 +134,19 @@ class KernelEngine:
     SVM on m rows builds an m x m float64 Gram matrix (the solver's input).
     """
 
-    def __init__(self, dtype: str = "float64", query_cache_rows: int = 4096) -> None:
+    def __init__(
+        self, dtype: str = "float64", query_cache_rows: int = 4096, min_scale: float = 0.0
+    ) -> None:
         self.dtype = dtype
         self.query_cache_rows = query_cache_rows
+        self.min_scale = min_scale
         self.generation_ = 0
         self._clear()
 
     def __repr__(self) -> str:
         return (
-            f"KernelEngine(dtype={self.dtype!r}, query_cache_rows={self.query_cache_rows}) "
+            f"KernelEngine(dtype={self.dtype!r}, query_cache_rows={self.query_cache_rows}, "
+            f"min_scale={self.min_scale}) "
             f"holding {self.n_rows} rows"
         )
 
@@ -288,7 +295,7 @@ class KernelEngine:
             )
         self._clear()
         self.generation_ += 1
-        self._mean, self._scale = fit_standardisation(X)
+        self._mean, self._scale = fit_standardisation(X, self.min_scale)
         n = X.shape[0]
         self._reserve(max(2 * n, n + _MIN_HEADROOM), X.shape[1])
         for start in range(0, n, _PREFIX_CHECK_CHUNK):

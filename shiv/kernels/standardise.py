@@ -13,18 +13,21 @@ import numpy as np
 _RELATIVE_CONSTANT_TOL = 10.0 * np.finfo(np.float64).eps
 
 
-def fit_standardisation(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def fit_standardisation(X: np.ndarray, min_scale: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Mean and scale per column of ``X`` (n, d); constant columns get scale 1.
 
     A column counts as constant when its standard deviation is below 10 machine epsilons
     relative to its magnitude (the rule scikit-learn's ``StandardScaler`` uses), so that a
-    column that is constant up to rounding is not inflated to unit variance.
+    column that is constant up to rounding is not inflated to unit variance. ``min_scale``
+    floors every scale: a dimension that barely varies in D0 (an object that was never
+    pushed in a single demonstration) then does not turn every later episode into an
+    outlier.
     """
     X = np.asarray(X, dtype=np.float64)
     mean = X.mean(axis=0)
     std = X.std(axis=0)
     constant = std <= _RELATIVE_CONSTANT_TOL * np.maximum(np.abs(mean), 1.0)
-    scale = np.where(constant, 1.0, std)
+    scale = np.maximum(np.where(constant, 1.0, std), float(min_scale))
     return mean, scale
 
 
