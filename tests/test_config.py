@@ -19,7 +19,7 @@ def options(group: str) -> list[str]:
 
 def test_groups_have_the_documented_options():
     assert options("domain") == ["driving", "grasping", "needle"]
-    assert options("policy") == ["kernel_ridge", "linear_svm"]
+    assert options("policy") == ["gram_linear_svm", "kernel_ridge", "linear_svm"]
     assert options("method") == ["confidence", "dagger", "mmd", "novelty", "qbc", "shiv"]
     assert options("scale") == ["paper", "quick"]
     assert "none" in options("sweep")
