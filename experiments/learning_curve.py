@@ -23,7 +23,7 @@ from shiv.experiments.measures import (  # noqa: E402
 
 from shiv.results import save_figure_atomic, write_csv_atomic  # noqa: E402
 
-#: Thresholds at which the reduction is reported; the first is the headline (SPEC: 0.95).
+#: Thresholds at which the reduction is reported besides the artifact's headline one.
 THRESHOLDS = (0.95, 0.9, 0.8)
 COLOURS = {"dagger": "#1b9e9e", "shiv": "#e6750a"}
 
@@ -62,15 +62,19 @@ def make_learning_curve(
     out_dir: str | Path,
     artifact: str,
     title: str,
+    headline: float = 0.95,
     n_boot: int = 200,
 ) -> pd.DataFrame:
-    """Aggregate a DAgger-vs-SHIV sweep into the artifact's CSVs and PNG; return reductions."""
+    """Aggregate a DAgger-vs-SHIV sweep into the artifact's CSVs and PNG; return reductions.
+
+    The reduction CSV lists the ``headline`` threshold first (SPEC: 0.95), then the others.
+    """
     out = Path(out_dir)
     frame = load_results(results_root)
     curves = learning_curves(frame)
     curves_csv = write_csv_atomic(curves, out / f"{artifact}.csv")
     rows = []
-    for threshold in THRESHOLDS:
+    for threshold in (headline, *(t for t in THRESHOLDS if t != headline)):
         row = query_reduction(curves, threshold)
         row["ci_low"], row["ci_high"] = bootstrap_reduction(frame, threshold, n_boot=n_boot)
         row["n_seeds"] = frame["seed"].nunique()

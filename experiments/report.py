@@ -166,8 +166,9 @@ def reduction_sentence(row: pd.Series, reduction_csv: Path, results: pd.DataFram
             f"No reduction is measurable: {who} normalised performance "
             f"{head['threshold']:.2f}{within} (paper: {fmt(row['paper'], q)})."
         )
+    threshold = float(pd.read_csv(reduction_csv)["threshold"].iloc[0])
     text = (
-        f"Our query reduction at normalised performance 0.95 is {fmt(row['ours'], q)} "
+        f"Our query reduction at normalised performance {threshold:.2f} is {fmt(row['ours'], q)} "
         f"(paper: {fmt(row['paper'], q)})"
     )
     v = verdict(row)

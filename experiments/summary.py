@@ -36,7 +36,6 @@ LEARNING_CURVES = {
     "fig5_needle": "needle_query_reduction",
 }
 TABLE1_SIGMAS = (1, 50, 150, 200, 250, 350)
-HEADLINE_THRESHOLD = 0.95
 N_BOOT = 1000
 NAN = float("nan")
 
@@ -49,7 +48,7 @@ def reduction_rows(artifact: str, artifact_dir: Path | None) -> list[dict]:
     if path is None or not path.is_file():
         return [{**row, "ours": NAN, "ci_low": NAN, "ci_high": NAN}]
     table = pd.read_csv(path)
-    head = table.loc[np.isclose(table["threshold"], HEADLINE_THRESHOLD)].iloc[0]
+    head = table.iloc[0]  # the artifact's headline threshold comes first
     return [
         {
             **row,
