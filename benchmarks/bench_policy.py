@@ -11,9 +11,10 @@ private cache: the cost of computing X X^T from scratch is included). Part 2 rep
 DAgger sequence of data sets with one shared cache (per-fit time, the cache's new-row
 cost included), and three query-by-committee members per iteration (clones fitted on 80 %
 subsets), for cache dtypes float64 and float32; ``--linear-dagger`` also times LinearSVC on
-the sequence (slow: ~1 min a fit).
+the sequence (in the float64 pass; slow: 30-90 s a fit).
 
     python benchmarks/bench_policy.py                       # sizes 1200 2500 4000
+    python benchmarks/bench_policy.py --linear-dagger       # + LinearSVC on the sequence
     python benchmarks/bench_policy.py --sizes 300 600 --iterations 2 --horizon 200  # quick
 """
 
@@ -112,7 +113,8 @@ def main() -> None:
     for dtype in ("float64", "float32"):
         print(f"\n== DAgger sequence, shared GramCache(dtype={dtype!r}) ==")
         print(f"{'n':>6} {'policy s':>9} {'members s':>10} {'acc':>6}", end="")
-        print(f" {'LinearSVC s':>12} {'acc':>6}" if args.linear_dagger else "")
+        linear = args.linear_dagger and dtype == "float64"
+        print(f" {'LinearSVC s':>12} {'acc':>6}" if linear else "")
         cache = caches[dtype] = GramCache(dtype=dtype)
         template = GramLinearSVC(C=args.C, gram_cache=cache)
         total_policy = total_members = total_linear = 0.0
@@ -127,14 +129,14 @@ def main() -> None:
             total_members += t_members
             acc = accuracy(policy, X_test, U_test)
             line = f"{n:>6} {t_policy:>9.2f} {t_members:>10.2f} {acc:>6.3f}"
-            if args.linear_dagger:
+            if linear:
                 lin, t_lin = timed_fit(LinearSVC(C=args.C), X[:n], U[:n])
                 total_linear += t_lin
                 line += f" {t_lin:>12.1f} {accuracy(lin, X_test, U_test):>6.3f}"
             print(line)
         print(
             f"total: policy fits {total_policy:.1f} s, committee fits {total_members:.1f} s"
-            + (f", LinearSVC {total_linear:.1f} s" if args.linear_dagger else "")
+            + (f", LinearSVC {total_linear:.1f} s" if linear else "")
             + f"; cache holds {len(cache)} rows, {cache.nbytes / 1e9:.2f} GB"
         )
     exact, approx = caches["float64"].gram(X), caches["float32"].gram(X)

@@ -27,18 +27,8 @@ _DTYPES = {"float64": np.float64, "float32": np.float32}
 
 
 def _row_digests(X: np.ndarray) -> list[bytes]:
-    """SHA-1 of each row's bytes (hashlib releases the GIL on large buffers: two threads)."""
-
-    def digest_rows(rows: range) -> list[bytes]:
-        return [hashlib.sha1(X[i].data, usedforsecurity=False).digest() for i in rows]
-
-    n = X.shape[0]
-    if n < 64:
-        return digest_rows(range(n))
-    half = n // 2
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        first, second = pool.map(digest_rows, [range(half), range(half, n)])
-    return first + second
+    """SHA-1 of each row's bytes (the fastest hashlib digest here: SHA-NI, ~1.7 GB/s)."""
+    return [hashlib.sha1(row.data, usedforsecurity=False).digest() for row in X]
 
 
 class GramCache:
@@ -55,23 +45,27 @@ class GramCache:
     Parameters
     ----------
     dtype:
-        ``"float64"`` (default) or ``"float32"``: the precision in which rows are held and
+        ``"float32"`` (default) or ``"float64"``: the precision in which rows are held and
         products computed; G itself is always float64 (libsvm needs it). Driving HOG
-        observations are float32 values, so float32 holds them exactly and halves memory
-        and product time, at a relative error of ~1e-6 in G (measured: no change in the
-        SVM's held-out accuracy, see BENCHMARKS.md); float64 is exact for any input.
+        observations are float32 values, so float32 holds them exactly; it halves the
+        memory and speeds up the products, at a relative error of 5e-7 in G (measured on
+        a driving DAgger sequence: the same held-out accuracy at every size, see
+        BENCHMARKS.md). float64 is exact for any input.
 
     Memory: the rows (n * d * itemsize) plus G (n * n * 8 bytes), plus a transient copy of
     G while it grows. For a paper-scale driving run (n = 5,500, d = 27,225): rows 1.20 GB
     (float64) or 0.60 GB (float32), G 0.24 GB, peak ~0.5 GB more while G grows and while a
     fit gathers its sub-matrix.
 
+    Cost of a lookup: one SHA-1 of each row of X (~0.12 ms per driving row, i.e. ~0.65 s
+    for n = 5,400) plus gathering the (n, n) sub-matrix.
+
     Sharing: ``copy.deepcopy`` (and therefore ``sklearn.base.clone`` of an estimator that
     holds the cache as a parameter) returns the same object on purpose, so that a policy's
     clones (the learner's refits, the committee members) all reuse one cache.
     """
 
-    def __init__(self, dtype: str = "float64") -> None:
+    def __init__(self, dtype: str = "float32") -> None:
         if dtype not in _DTYPES:
             raise ValueError(f"dtype must be one of {sorted(_DTYPES)}, got {dtype!r}")
         self.dtype = dtype

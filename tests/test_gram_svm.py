@@ -22,20 +22,21 @@ def blobs(n: int, d: int, k: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray
     return centres[y] + rng.normal(size=(n, d)), y
 
 
-def test_cache_grown_incrementally_equals_gram_from_scratch():
+@pytest.mark.parametrize(("dtype", "rtol"), [("float64", 1e-12), ("float32", 1e-5)])
+def test_cache_grown_incrementally_equals_gram_from_scratch(dtype, rtol):
     X, _ = blobs(60, 7, 3)
-    cache = GramCache()
+    cache = GramCache(dtype=dtype)
     cache.gram(X[:25])
     cache.gram(X[10:40])
     G = cache.gram(X)
     assert len(cache) == 60
-    np.testing.assert_allclose(G, X @ X.T, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(G, X @ X.T, rtol=rtol, atol=rtol * np.abs(X @ X.T).max())
     assert G.flags.c_contiguous and G.dtype == np.float64
 
 
 def test_cache_subset_and_permuted_lookups_add_nothing():
     X, _ = blobs(40, 5, 2, seed=1)
-    cache = GramCache()
+    cache = GramCache(dtype="float64")
     cache.gram(X)
     rows = np.random.default_rng(2).permutation(40)[:30]
     np.testing.assert_allclose(cache.gram(X[rows]), (X @ X.T)[np.ix_(rows, rows)], rtol=1e-12)
@@ -102,10 +103,10 @@ def test_matches_direct_one_vs_rest_svc_reference(k):
 
 def test_shared_cache_gives_the_same_policy_as_a_private_one():
     X, y = blobs(80, 5, 3, seed=7)
-    cache = GramCache()
+    cache = GramCache(dtype="float64")
     GramLinearSVC(gram_cache=cache).fit(X[40:], y[40:])
     shared = GramLinearSVC(gram_cache=cache).fit(X, y)
-    private = GramLinearSVC().fit(X, y)
+    private = GramLinearSVC(gram_cache=GramCache(dtype="float64")).fit(X, y)
     np.testing.assert_allclose(shared.coef_, private.coef_, rtol=1e-6, atol=1e-9)
     np.testing.assert_allclose(shared.intercept_, private.intercept_, rtol=1e-6, atol=1e-9)
 
