@@ -4,12 +4,13 @@ The driving domain's policy is a linear SVM with slack penalty C = 0.01 (paper S
 on 27,225 HOG features. ``LinearSVC`` (liblinear, primal/dual coordinate descent over the
 features) needs 14-90 s per fit at the sizes DAgger reaches (n = 1,200 ... 5,400). With
 n << d the dual is much cheaper: its only data is the n x n linear Gram matrix G = X X^T,
-which libsvm (``SVC(kernel="precomputed")``) solves in about a second, and G can be grown
+which libsvm (``SVC(kernel="precomputed")``) solves in 0.05-0.15 s per binary problem at
+n = 4,300 (measured on driving DAgger data), and G can be grown
 incrementally, because DAgger's data set only grows (D_{k+1} = D_k plus new rows) and the
 query-by-committee members are fitted on subsets of the same rows.
 
 :class:`GramCache` holds the rows seen so far and G among them; :class:`GramLinearSVC` is
-the scikit-learn classifier. Both are documented with their memory bounds below.
+the scikit-learn classifier. GramCache's docstring states the memory bound.
 """
 
 from __future__ import annotations
@@ -53,9 +54,10 @@ class GramCache:
         BENCHMARKS.md). float64 is exact for any input.
 
     Memory: the rows (n * d * itemsize) plus G (n * n * 8 bytes), plus a transient copy of
-    G while it grows. For a paper-scale driving run (n = 5,500, d = 27,225): rows 1.20 GB
-    (float64) or 0.60 GB (float32), G 0.24 GB, peak ~0.5 GB more while G grows and while a
-    fit gathers its sub-matrix.
+    G while it grows. For a paper-scale driving run (n = 5,500, d = 27,225): rows 0.60 GB
+    (float32, the default) or 1.20 GB (float64), G 0.24 GB; transiently ~0.5 GB more while
+    G grows and while a fit gathers its sub-matrix. Measured after a 5,394-row driving
+    sequence: 0.82 GB (float32), 1.41 GB (float64).
 
     Cost of a lookup: one SHA-1 of each row of X (~0.12 ms per driving row, i.e. ~0.65 s
     for n = 5,400) plus gathering the (n, n) sub-matrix.
@@ -69,10 +71,7 @@ class GramCache:
         if dtype not in _DTYPES:
             raise ValueError(f"dtype must be one of {sorted(_DTYPES)}, got {dtype!r}")
         self.dtype = dtype
-        self._index: dict[bytes, int] = {}
-        self._blocks: list[np.ndarray] = []
-        self._gram = np.zeros((0, 0))
-        self._n_features: int | None = None
+        self.clear()
 
     def __deepcopy__(self, memo: dict) -> GramCache:
         """Return self: the cache is shared on purpose by every clone of a policy."""
@@ -88,8 +87,11 @@ class GramCache:
         return sum(block.nbytes for block in self._blocks) + self._gram.nbytes
 
     def clear(self) -> None:
-        """Forget every row (frees the memory; e.g. between runs)."""
-        self.__init__(self.dtype)
+        """Forget every row (frees the memory; e.g. before the next trial of a sweep)."""
+        self._index: dict[bytes, int] = {}
+        self._blocks: list[np.ndarray] = []
+        self._gram = np.zeros((0, 0))
+        self._n_features: int | None = None
 
     def indices(self, X: np.ndarray) -> np.ndarray:
         """Indices (n,) of X's rows in the cache, adding the rows not held yet."""
