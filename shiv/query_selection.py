@@ -24,7 +24,7 @@ from shiv.config import METHOD_SCHEMAS
 from shiv.policies import fit_policy
 from shiv.results import RESULTS_FILE, write_csv_atomic
 from shiv.rollout import policy_controller, rollout
-from shiv.run import build_env, collect_demonstrations, parameter_columns
+from shiv.run import build_env, build_policy, collect_demonstrations, parameter_columns
 from shiv.run_identity import config_fingerprint, finished_results
 from shiv.seeding import derive_seed
 from shiv.selectors.losses import surrogate_loss
@@ -57,7 +57,7 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
     seed = int(cfg.seed)
     env = build_env(cfg)
     X0, U0 = collect_demonstrations(env, cfg.demo_episodes, cfg.demo_horizon, seed)
-    policy = fit_policy(instantiate(cfg.policy.estimator, _convert_="all"), X0, U0)
+    policy = fit_policy(build_policy(cfg), X0, U0)
     trajectory = rollout(
         env, policy_controller(policy), cfg.horizon, derive_seed(seed, "rollout", 0)
     )

@@ -44,6 +44,16 @@ def build_env(cfg: DictConfig) -> ShivEnv:
     return instantiate(cfg.domain.env, trial_seed=int(cfg.seed), _convert_="all")
 
 
+def build_policy(cfg: DictConfig) -> Any:
+    """The unfitted policy of ``cfg.policy``; a Gram-matrix SVM gets one cache for the run."""
+    estimator = instantiate(cfg.policy.estimator, _convert_="all")
+    if "gram_cache" in estimator.get_params():
+        from shiv.gram_svm import GramCache
+
+        estimator.set_params(gram_cache=GramCache())
+    return estimator
+
+
 def build_selector(cfg: DictConfig) -> Any:
     """The query selector of ``cfg.method``; kernel selectors get one engine for the run."""
     params = OmegaConf.to_container(cfg.method, resolve=True)
@@ -115,10 +125,9 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
     env = build_env(cfg)
     X0, U0 = collect_demonstrations(env, cfg.demo_episodes, cfg.demo_horizon, seed)
     c_sup = supervisor_cost(env, cfg.domain.supervisor_episodes, cfg.horizon, seed)
-    estimator = instantiate(cfg.policy.estimator, _convert_="all")
     learner = OnlineLearner(
         env,
-        estimator,
+        build_policy(cfg),
         build_selector(cfg),
         iterations=int(cfg.iterations),
         horizon=int(cfg.horizon),
