@@ -68,7 +68,7 @@ def test_needle_shiv_uses_the_paper_parameters(compose_cfg):
 
 
 def test_domain_chooses_its_policy_but_the_command_line_wins(compose_cfg):
-    assert compose_cfg(["domain=driving"]).policy.name == "linear_svm"
+    assert compose_cfg(["domain=driving"]).policy.name == "gram_linear_svm"
     assert compose_cfg(["domain=grasping"]).policy.name == "kernel_ridge"
     assert compose_cfg(["domain=driving", "policy=kernel_ridge"]).policy.name == "kernel_ridge"
 

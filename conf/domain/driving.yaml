@@ -4,7 +4,9 @@
 # crash (counted, then the car is put back on the road). Cost: crashes in the roll-out.
 defaults:
   - /schema/domain/domain@domain
-  - override /policy: linear_svm
+  # A linear SVM with C = 0.01 solved in its dual on the Gram matrix: 7x faster than
+  # LinearSVC at paper scale (BENCHMARKS.md); policy=linear_svm gives liblinear's.
+  - override /policy: gram_linear_svm
   - _self_
 
 domain:
