@@ -24,8 +24,9 @@ format:
 	$(PYTHON) -m ruff format .
 	$(PYTHON) -m ruff check --fix .
 
-bench:  ## speed benchmarks (print their figures)
+bench:  ## speed benchmarks (print their figures; minutes)
 	$(PYTHON) benchmarks/bench_selectors.py
+	$(PYTHON) benchmarks/bench_driving_iteration.py
 
 reproduce-paper:  ## every figure and table into $(OUT) (SCALE=quick: minutes); re-run to resume
 	$(PYTHON) -m shiv.experiments.reproduce --scale $(SCALE) --out $(OUT) --launcher $(LAUNCHER) $(ARGS)

@@ -9,6 +9,8 @@ policy trained on D0 alone; the roll-out of the last iteration is evaluated, not
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,6 +37,24 @@ class IterationResult:
     query_rate: float
     wall_time_s: float
     trajectory: Trajectory
+    timings: dict[str, float]
+
+
+class _Stopwatch:
+    """Seconds spent per named phase of an iteration (``with clock("policy_fit"): ...``)."""
+
+    PHASES = ("policy_fit", "rollout", "selector_fit", "selector_score", "supervisor")
+
+    def __init__(self) -> None:
+        self.seconds = dict.fromkeys(self.PHASES, 0.0)
+
+    @contextmanager
+    def __call__(self, phase: str) -> Iterator[None]:
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[phase] += time.perf_counter() - start
 
 
 class OnlineLearner:
@@ -76,14 +96,17 @@ class OnlineLearner:
         )
         for k in range(self.iterations + 1):
             start = time.perf_counter()
+            clock = _Stopwatch()
             labeled_before = supervisor.queries
-            policy = fit_policy(self.estimator, X, U)
-            trajectory = rollout(
-                self.env,
-                policy_controller(policy),
-                self.horizon,
-                derive_seed(self.seed, "rollout", k),
-            )
+            with clock("policy_fit"):
+                policy = fit_policy(self.estimator, X, U)
+            with clock("rollout"):
+                trajectory = rollout(
+                    self.env,
+                    policy_controller(policy),
+                    self.horizon,
+                    derive_seed(self.seed, "rollout", k),
+                )
             train_error = float(np.mean(surrogate_loss(policy, X, U)))
             done = k == self.iterations or (
                 self.stop_cost is not None and trajectory.cost <= self.stop_cost
@@ -91,12 +114,15 @@ class OnlineLearner:
             query_rate = float("nan")
             n_train = len(X)
             if not done:
-                self.selector.fit(X, U, policy)
-                risky = np.asarray(self.selector.is_risky(trajectory.features), dtype=bool)
+                with clock("selector_fit"):
+                    self.selector.fit(X, U, policy)
+                with clock("selector_score"):
+                    risky = np.asarray(self.selector.is_risky(trajectory.features), dtype=bool)
                 query_rate = float(risky.mean())
                 picked = np.flatnonzero(risky)
                 if picked.size:
-                    labels = supervisor.label([trajectory.snapshots[i] for i in picked])
+                    with clock("supervisor"):
+                        labels = supervisor.label([trajectory.snapshots[i] for i in picked])
                     X = np.vstack([X, trajectory.features[picked]])
                     U = np.concatenate([U, stack_controls(labels).reshape(-1, *U.shape[1:])])
             results.append(
@@ -109,6 +135,7 @@ class OnlineLearner:
                     query_rate=query_rate,
                     wall_time_s=time.perf_counter() - start,
                     trajectory=trajectory,
+                    timings=clock.seconds,
                 )
             )
             bar.set_postfix(cost=f"{trajectory.cost:.3g}", labeled=labeled_before)

@@ -157,6 +157,7 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
             "query_rate": h.query_rate,
             "feature_dim": env.feature_dim,
             "wall_time_s": h.wall_time_s,
+            **{f"time_{phase}_s": seconds for phase, seconds in h.timings.items()},
             "config_hash": fingerprint,
             **params,
         }

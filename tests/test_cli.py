@@ -22,7 +22,8 @@ REQUIRED_COLUMNS = [
     "feature_dim",
     "wall_time_s",
 ]
-TIMING_COLUMNS = ["wall_time_s"]
+TIMING_PHASES = ["policy_fit", "rollout", "selector_fit", "selector_score", "supervisor"]
+TIMING_COLUMNS = ["wall_time_s", *(f"time_{phase}_s" for phase in TIMING_PHASES)]
 
 
 def results_files(root: Path) -> list[Path]:

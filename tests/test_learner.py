@@ -92,3 +92,11 @@ def test_supervisor_beats_a_still_policy():
     env = PointReachEnv()
     still = rollout(env, lambda obs: np.zeros(2), 40, seed=0).cost
     assert supervisor_cost(env, episodes=2, horizon=40, seed=0) < 0.2 * still
+
+
+def test_each_iteration_reports_where_its_time_went():
+    history, _ = learn(FlagEvery(1), iterations=1)
+    phases = {"policy_fit", "rollout", "selector_fit", "selector_score", "supervisor"}
+    assert set(history[0].timings) == phases
+    assert all(t >= 0 for t in history[0].timings.values())
+    assert history[-1].timings["selector_fit"] == 0.0  # the last roll-out is not labelled
