@@ -69,6 +69,7 @@ def test_bad_input_fails_with_a_short_message_and_no_results(shiv_run, tmp_path,
     assert "Traceback" not in message
     assert len(message.splitlines()) <= 25
     assert results_files(tmp_path) == []
+    assert not list(tmp_path.rglob(".hydra")), "a run directory was left behind"
 
 
 def test_same_seed_gives_identical_results(shiv_run, tmp_path):
