@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from sklearn.base import is_classifier
 
@@ -24,7 +23,13 @@ from shiv.config import METHOD_SCHEMAS
 from shiv.policies import fit_policy
 from shiv.results import RESULTS_FILE, write_csv_atomic
 from shiv.rollout import policy_controller, rollout
-from shiv.run import build_env, build_policy, collect_demonstrations, parameter_columns
+from shiv.run import (
+    build_env,
+    build_policy,
+    collect_demonstrations,
+    make_selector,
+    parameter_columns,
+)
 from shiv.run_identity import config_fingerprint, finished_results
 from shiv.seeding import derive_seed
 from shiv.selectors.losses import surrogate_loss
@@ -35,14 +40,7 @@ def selector_from_schema(cfg: DictConfig, name: str, engine: Any) -> Any:
     """Selector ``name`` with its schema defaults, bandwidths taken from ``cfg.domain``."""
     context = OmegaConf.create({"domain": OmegaConf.to_container(cfg.domain, resolve=True)})
     context.method = OmegaConf.structured(METHOD_SCHEMAS[name])
-    params = OmegaConf.to_container(context.method, resolve=True)
-    params.pop("name")
-    selector = instantiate(params)
-    if "engine" in selector.get_params():
-        selector.set_params(engine=engine)
-    if "random_state" in selector.get_params():
-        selector.set_params(random_state=derive_seed(int(cfg.seed), "selector"))
-    return selector
+    return make_selector(context.method, engine, int(cfg.seed))
 
 
 def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:

@@ -54,18 +54,23 @@ def build_policy(cfg: DictConfig) -> Any:
     return estimator
 
 
-def build_selector(cfg: DictConfig) -> Any:
-    """The query selector of ``cfg.method``; kernel selectors get one engine for the run."""
-    params = OmegaConf.to_container(cfg.method, resolve=True)
+def make_selector(method: DictConfig, engine: Any, seed: int) -> Any:
+    """Instantiate a method config, giving it the run's kernel engine and seed if it takes them."""
+    params = OmegaConf.to_container(method, resolve=True)
     params.pop("name")
     selector = instantiate(params)
     if "engine" in selector.get_params():
-        from shiv.kernels import KernelEngine
-
-        selector.set_params(engine=KernelEngine(**cfg.domain.kernel))
+        selector.set_params(engine=engine)
     if "random_state" in selector.get_params():
-        selector.set_params(random_state=derive_seed(int(cfg.seed), "selector"))
+        selector.set_params(random_state=derive_seed(seed, "selector"))
     return selector
+
+
+def build_selector(cfg: DictConfig) -> Any:
+    """The query selector of ``cfg.method``; kernel selectors get one engine for the run."""
+    from shiv.kernels import KernelEngine
+
+    return make_selector(cfg.method, KernelEngine(**cfg.domain.kernel), int(cfg.seed))
 
 
 def collect_demonstrations(env: ShivEnv, episodes: int, horizon: int, seed: int):
