@@ -1,0 +1,32 @@
+"""Large-array allocation policy: NumPy's transparent-huge-page hint off by default.
+
+NumPy asks the kernel for transparent huge pages (``madvise(MADV_HUGEPAGE)``) on every
+large array. On the virtual machines these runs were measured on (2 cores, kernel with
+``transparent_hugepage=madvise``) that makes each fresh large allocation about 10x slower:
+five float64 copies of a 3,300 x 27,225 driving data set took 13.3 s with the hint (12.8 s
+of it system time) and 1.3 s without. A driving run allocates arrays of that size at every
+iteration (the data set, Gram and distance matrices), so the hint cost a paper-scale SHIV
+run a third of its time. NumPy's own switch is the ``NUMPY_MADVISE_HUGEPAGE`` environment
+variable, read when NumPy is imported; :func:`prefer_small_pages` applies the same choice
+to an already imported NumPy unless the user set that variable, whose value always wins.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+ENV_VAR = "NUMPY_MADVISE_HUGEPAGE"
+
+
+def prefer_small_pages() -> bool:
+    """Turn NumPy's huge-page hint off unless ``NUMPY_MADVISE_HUGEPAGE`` is set; True if off."""
+    multiarray = getattr(getattr(np, "_core", None), "multiarray", None)
+    getter = getattr(multiarray, "_get_madvise_hugepage", None)
+    setter = getattr(multiarray, "_set_madvise_hugepage", None)
+    if getter is None or setter is None:
+        return False
+    if ENV_VAR not in os.environ:
+        setter(False)
+    return not getter()
