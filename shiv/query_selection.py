@@ -24,6 +24,7 @@ from shiv.policies import fit_policy
 from shiv.results import RESULTS_FILE, write_csv_atomic
 from shiv.rollout import policy_controller, rollout
 from shiv.run import (
+    build_engine,
     build_env,
     build_policy,
     collect_demonstrations,
@@ -45,7 +46,6 @@ def selector_from_schema(cfg: DictConfig, name: str, engine: Any) -> Any:
 
 def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
     """Fig. 6 for trial ``cfg.seed``: one row per selector in ``cfg.query_selection.methods``."""
-    from shiv.kernels import KernelEngine
 
     out = Path(output_dir if output_dir is not None else cfg.output_dir)
     fingerprint = config_fingerprint(cfg)
@@ -62,7 +62,7 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
     supervised = stack_controls(Supervisor(env).label(trajectory.snapshots))
     eps = 0.0 if is_classifier(policy) else float(np.median(surrogate_loss(policy, X0, U0)))
     risky_truth = surrogate_loss(policy, trajectory.features, supervised) > eps
-    engine = KernelEngine(**cfg.domain.kernel)
+    engine = build_engine(cfg, env)
     params = parameter_columns(cfg)
     rows = []
     for name in cfg.query_selection.methods:
@@ -85,6 +85,7 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
                 "d0_size": len(X0),
                 "rollout_cost": trajectory.cost,
                 "feature_dim": env.feature_dim,
+                "observation_dim": int(np.prod(env.observation_space.shape)),
                 "config_hash": fingerprint,
                 **params,
             }

@@ -45,8 +45,16 @@ def build_env(cfg: DictConfig) -> ShivEnv:
 
 
 def build_policy(cfg: DictConfig) -> Any:
-    """The unfitted policy of ``cfg.policy``; a Gram-matrix SVM gets one cache for the run."""
+    """The unfitted policy of ``cfg.policy``; a Gram-matrix SVM gets one cache for the run.
+
+    An estimator with an unset ``random_state`` (e.g. ``LinearSVC``, whose liblinear solver
+    visits the samples in random order) gets one derived from the run's seed, so that the
+    same config and seed give the same policy.
+    """
     estimator = instantiate(cfg.policy.estimator, _convert_="all")
+    params = estimator.get_params()
+    if "random_state" in params and params["random_state"] is None:
+        estimator.set_params(random_state=derive_seed(int(cfg.seed), "policy"))
     if "gram_cache" in estimator.get_params():
         from shiv.gram_svm import GramCache
 
@@ -66,11 +74,16 @@ def make_selector(method: DictConfig, engine: Any, seed: int) -> Any:
     return selector
 
 
-def build_selector(cfg: DictConfig) -> Any:
-    """The query selector of ``cfg.method``; kernel selectors get one engine for the run."""
+def build_engine(cfg: DictConfig, env: ShivEnv) -> Any:
+    """The run's kernel engine: ``cfg.domain.kernel`` plus the env's feature weights."""
     from shiv.kernels import KernelEngine
 
-    return make_selector(cfg.method, KernelEngine(**cfg.domain.kernel), int(cfg.seed))
+    return KernelEngine(**cfg.domain.kernel, feature_weights=env.feature_weights)
+
+
+def build_selector(cfg: DictConfig, env: ShivEnv) -> Any:
+    """The query selector of ``cfg.method``; kernel selectors get one engine for the run."""
+    return make_selector(cfg.method, build_engine(cfg, env), int(cfg.seed))
 
 
 def collect_demonstrations(env: ShivEnv, episodes: int, horizon: int, seed: int):
@@ -133,7 +146,7 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
     learner = OnlineLearner(
         env,
         build_policy(cfg),
-        build_selector(cfg),
+        build_selector(cfg, env),
         iterations=int(cfg.iterations),
         horizon=int(cfg.horizon),
         seed=seed,
@@ -161,6 +174,7 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
             "train_error": h.train_error,
             "query_rate": h.query_rate,
             "feature_dim": env.feature_dim,
+            "observation_dim": int(np.prod(env.observation_space.shape)),
             "wall_time_s": h.wall_time_s,
             **{f"time_{phase}_s": seconds for phase, seconds in h.timings.items()},
             "config_hash": fingerprint,

@@ -68,7 +68,7 @@ def test_needle_shiv_uses_the_paper_parameters(compose_cfg):
 
 
 def test_domain_chooses_its_policy_but_the_command_line_wins(compose_cfg):
-    assert compose_cfg(["domain=driving"]).policy.name == "gram_linear_svm"
+    assert compose_cfg(["domain=driving"]).policy.name == "linear_svm"
     assert compose_cfg(["domain=grasping"]).policy.name == "kernel_ridge"
     assert compose_cfg(["domain=driving", "policy=kernel_ridge"]).policy.name == "kernel_ridge"
 
@@ -121,3 +121,13 @@ def test_unknown_keys_fail_to_compose(compose_cfg):
 def test_dagger_has_no_bandwidth(compose_cfg):
     with pytest.raises((ConfigCompositionException, ConfigKeyError, ValidationError)):
         compose_cfg(["method=dagger", "method.sigma=3"])
+
+
+def test_a_policy_with_an_unset_random_state_gets_one_from_the_run_seed(compose_cfg):
+    from shiv.run import build_policy
+
+    first = build_policy(compose_cfg(["domain=driving", "policy=linear_svm", "seed=3"]))
+    again = build_policy(compose_cfg(["domain=driving", "policy=linear_svm", "seed=3"]))
+    other = build_policy(compose_cfg(["domain=driving", "policy=linear_svm", "seed=4"]))
+    assert first.random_state is not None and first.random_state == again.random_state
+    assert other.random_state != first.random_state

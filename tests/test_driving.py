@@ -84,24 +84,50 @@ def test_lap_progress_counts_laps(env: DrivingEnv) -> None:
     assert 0.4 < states[-1].car.progress < 0.6
 
 
+AUTHORS_HOG = dict(win_size=32, block_size=16, block_stride=8, cell_size=8, nbins=9)
+
+
 @pytest.mark.parametrize(
-    ("kwargs", "dim"),
-    [
-        ({}, 27_225),
-        (dict(win_size=32, block_size=16, block_stride=8, cell_size=8, nbins=9), 46_656),
-    ],
+    ("kwargs", "dim", "compact_dim"),
+    [({}, 27_225, 2_025), (AUTHORS_HOG, 46_656, 7_056)],
 )
-def test_hog_dimension(kwargs: dict, dim: int) -> None:
-    hog = HogFeatures(render_size=250, **kwargs)
+def test_hog_dimension(kwargs: dict, dim: int, compact_dim: int) -> None:
     frame = np.random.default_rng(0).integers(0, 256, (250, 250, 3), dtype=np.uint8)
-    assert hog.dim == dim
-    assert hog(frame).shape == (dim,)
+    full = HogFeatures(render_size=250, compact=False, **kwargs)
+    assert full.dim == full.descriptor_dim == dim
+    assert full(frame).shape == (dim,)
+    compact = HogFeatures(render_size=250, **kwargs)
+    assert compact.descriptor_dim == dim and compact.dim == compact_dim
+    assert compact(frame).shape == (compact_dim,)
+    assert compact.multiplicity.sum() == dim
+
+
+@pytest.mark.parametrize("kwargs", [{}, AUTHORS_HOG])
+def test_compact_hog_has_the_full_descriptors_inner_products(kwargs: dict) -> None:
+    env = DrivingEnv(trial_seed=1)
+    env.reset(seed=0)
+    frames = []
+    for _ in range(30):
+        frames.append(env.renderer.frame(env.get_state().car))
+        env.step(env.expert_action())
+    full = HogFeatures(render_size=250, compact=False, **kwargs)
+    compact = HogFeatures(render_size=250, **kwargs)
+    F = np.array([full(f) for f in frames], dtype=np.float64)
+    C = np.array([compact(f) for f in frames], dtype=np.float64)
+    gram_full, gram_compact = F @ F.T, C @ C.T
+    assert np.abs(gram_full - gram_compact).max() <= 1e-6 * np.abs(gram_full).max()
+    # Distinct frames really differ, so the check is not vacuous.
+    assert np.ptp(np.diag(gram_full)) > 0 and not np.allclose(F[0], F[-1])
 
 
 def test_authors_hog_setting_through_env() -> None:
     env = DrivingEnv(trial_seed=0, hog_win_size=32, hog_block_size=16)
     obs, _ = env.reset(seed=0)
+    assert obs.shape == (7_056,) and env.feature_dim == 46_656
+    env = DrivingEnv(trial_seed=0, hog_win_size=32, hog_block_size=16, hog_compact=False)
+    obs, _ = env.reset(seed=0)
     assert obs.shape == (46_656,) and env.feature_dim == 46_656
+    assert env.feature_weights.sum() == 46_656
 
 
 def test_bad_arguments_are_rejected() -> None:

@@ -233,3 +233,27 @@ def test_min_scale_floors_the_standardisation():
     assert scale[0] < 0.1 and scale[2] == 1.0
     _, floored = fit_standardisation(X, min_scale=0.5)
     np.testing.assert_allclose(floored, [0.5, scale[1], 1.0])
+
+
+@pytest.mark.parametrize("min_scale", [0.0, 0.5])
+def test_feature_weights_give_the_distances_of_the_repeated_features(min_scale):
+    """Columns stored once times sqrt(count) (compact HOG) standardise like the full vector."""
+    rng = np.random.default_rng(3)
+    distinct = hog_like(2, 150, 40)
+    counts = rng.integers(1, 6, size=40)
+    full = np.repeat(distinct, counts, axis=1)
+    compact = distinct * np.sqrt(counts)
+    train, queries = slice(0, 100), slice(100, 150)
+    reference = KernelEngine(min_scale=min_scale).fit(full[train])
+    weighted = KernelEngine(min_scale=min_scale, feature_weights=counts).fit(compact[train])
+    unweighted = KernelEngine(min_scale=min_scale).fit(compact[train])
+    np.testing.assert_allclose(weighted.sqdist_, reference.sqdist_, rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(
+        weighted.query_sqdist(compact[queries]),
+        reference.query_sqdist(full[queries]),
+        rtol=1e-10,
+        atol=1e-9,
+    )
+    assert not np.allclose(unweighted.sqdist_, reference.sqdist_)
+    with pytest.raises(ValueError, match="feature_weights"):
+        KernelEngine(feature_weights=counts[:5]).fit(compact[train])

@@ -4,9 +4,9 @@
 # crash (counted, then the car is put back on the road). Cost: crashes in the roll-out.
 defaults:
   - /schema/domain/domain@domain
-  # A linear SVM with C = 0.01 solved in its dual on the Gram matrix: 7x faster than
-  # LinearSVC at paper scale (BENCHMARKS.md); policy=linear_svm gives liblinear's.
-  - override /policy: gram_linear_svm
+  # The paper's policy: scikit-learn's LinearSVC, C = 0.01 (fast on the compact HOG below;
+  # policy=gram_linear_svm solves a hinge-loss linear SVM in its dual on the Gram matrix).
+  - override /policy: linear_svm
   - _self_
 
 domain:
@@ -25,6 +25,8 @@ domain:
     hog_cell_size: 8
     hog_nbins: 9
     hog_win_stride: 8
+    hog_compact: true             # each distinct block once, x sqrt(windows holding it): exact
+                                  # inner products of the full 27,225 vector in 2,025 values
     search_depth: 2               # the supervisor's look-ahead (imperfect on purpose)
   iterations: 6
   horizon: 700

@@ -57,3 +57,14 @@ class ShivEnv(gym.Env):
     def feature_dim(self) -> int:
         """Length of the feature vector (the observation)."""
         return int(np.prod(self.observation_space.shape))
+
+    @property
+    def feature_weights(self) -> np.ndarray | None:
+        """How many features of the represented state each observed value stands for.
+
+        None (the default) means one each. An observation that stores repeated features
+        once, scaled by sqrt(count) so that inner products are exact (the driving domain's
+        compact HOG), returns the counts; per-dimension standardisation needs them
+        (:class:`shiv.kernels.KernelEngine`).
+        """
+        return None

@@ -107,6 +107,11 @@ class KernelEngine:
     min_scale : float, default 0
         Floor of every dimension's standardisation scale (in feature units); see
         :func:`shiv.kernels.fit_standardisation`.
+    feature_weights : array of shape (d,) or None, default None
+        How many represented features each column stands for (an environment's
+        ``feature_weights``, e.g. the driving domain's compact HOG, which stores repeated
+        blocks once times sqrt(count)); standardisation then gives the distances of the
+        full standardised vector. None: one each.
 
     Behaviour
     ---------
@@ -135,11 +140,16 @@ class KernelEngine:
     """
 
     def __init__(
-        self, dtype: str = "float64", query_cache_rows: int = 4096, min_scale: float = 0.0
+        self,
+        dtype: str = "float64",
+        query_cache_rows: int = 4096,
+        min_scale: float = 0.0,
+        feature_weights: np.ndarray | None = None,
     ) -> None:
         self.dtype = dtype
         self.query_cache_rows = query_cache_rows
         self.min_scale = min_scale
+        self.feature_weights = feature_weights
         self.generation_ = 0
         self._clear()
 
@@ -295,7 +305,7 @@ class KernelEngine:
             )
         self._clear()
         self.generation_ += 1
-        self._mean, self._scale = fit_standardisation(X, self.min_scale)
+        self._mean, self._scale = fit_standardisation(X, self.min_scale, self.feature_weights)
         n = X.shape[0]
         self._reserve(max(2 * n, n + _MIN_HEADROOM), X.shape[1])
         for start in range(0, n, _PREFIX_CHECK_CHUNK):

@@ -68,6 +68,10 @@ class DrivingEnv(ShivEnv):
     hog_win_size, hog_block_size, hog_block_stride, hog_cell_size, hog_nbins, hog_win_stride:
         OpenCV HOG geometry on the 125x125 frame (default 27,225 features; the authors'
         32, 16, 8, 8, 9, 8 gives 46,656).
+    hog_compact:
+        Observe each distinct HOG block once, scaled by sqrt of the number of windows that
+        hold it (2,025 values standing exactly for the 27,225: same inner products and
+        distances; see :mod:`shiv.domains.driving.features`); False: the full descriptor.
     search_depth, search_coast, search_centre_weight:
         The supervisor's look-ahead (see :class:`SearchSupervisor`).
     start_jitter, start_lateral, start_heading_deg:
@@ -100,6 +104,7 @@ class DrivingEnv(ShivEnv):
         hog_cell_size: int = 8,
         hog_nbins: int = 9,
         hog_win_stride: int = 8,
+        hog_compact: bool = True,
         search_depth: int = 2,
         search_coast: int = 0,
         search_centre_weight: float = 0.0,
@@ -148,11 +153,26 @@ class DrivingEnv(ShivEnv):
             cell_size=hog_cell_size,
             nbins=hog_nbins,
             win_stride=hog_win_stride,
+            compact=hog_compact,
         )
         self.action_space = spaces.Discrete(len(STEER_DEGREES))
-        self.observation_space = spaces.Box(0.0, 1.0, shape=(self.features.dim,), dtype=np.float32)
+        self.observation_space = spaces.Box(
+            np.zeros(self.features.dim, dtype=np.float32),
+            self.features.upper_bounds,
+            dtype=np.float32,
+        )
         self.start_s = float(self.track.lengths[0] / 2)
         self._state = self.simulator.start_state(self.start_s)
+
+    @property
+    def feature_dim(self) -> int:
+        """Length of the HOG descriptor the observation stands for (27,225 by default)."""
+        return self.features.descriptor_dim
+
+    @property
+    def feature_weights(self) -> np.ndarray:
+        """Descriptor values each observed value stands for (see ``hog_compact``)."""
+        return self.features.multiplicity
 
     def _observe(self) -> np.ndarray:
         return self.features(self.renderer.frame(self._state))

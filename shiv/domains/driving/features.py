@@ -7,6 +7,17 @@ OpenCV computes HOG window by window: with window W, block B, block stride S, ce
 defaults (40, 8, 8, 8, 9 bins, window stride 8) give 11 x 11 windows x 225 = 27,225 values
 on a 125x125 frame, the nearest OpenCV setting to the paper's 27,926; the authors' code used
 (32, 16, 8, 8, 9 bins), 12 x 12 windows x 324 = 46,656.
+
+Overlapping windows hold the same blocks: OpenCV computes each block's normalised histogram
+once per image position, and a window's descriptor is the concatenation of its blocks'. With
+the defaults the 27,225 values hold only 15 x 15 block positions x 9 bins = 2,025 distinct
+values, each repeated in up to 25 windows.
+The compact form (``compact=True``, the default) stores each distinct block once, multiplied
+by the square root of the number of windows that hold it. Every inner product, hence every
+Euclidean distance, linear model and kernel, is then exactly that of the full descriptor
+(relative difference 1e-16 on driving frames, see the tests), at 1/13 of the storage and
+arithmetic (authors' geometry: 46,656 -> 7,056). Per-dimension standardisation must know the
+multiplicities to stay exact (``feature_weights``, used by :class:`shiv.kernels.KernelEngine`).
 """
 
 from __future__ import annotations
@@ -29,6 +40,19 @@ class HogFeatures:
         ``cv2.HOGDescriptor`` geometry (square, in pixels of the 125x125 frame).
     win_stride:
         Step between HOG windows (pixels).
+    compact:
+        Return each distinct block once, scaled by sqrt(multiplicity) (exact inner products
+        of the full descriptor; see the module docstring), instead of the full descriptor.
+
+    Attributes
+    ----------
+    dim:
+        Length of the returned vector (2,025 compact, 27,225 full with the defaults).
+    descriptor_dim:
+        Length of the full OpenCV descriptor the vector stands for (27,225 either way).
+    multiplicity:
+        (dim,) number of descriptor values each returned value stands for (all 1 if not
+        compact); the returned value is sqrt(multiplicity) times the HOG value.
     """
 
     def __init__(
@@ -40,6 +64,7 @@ class HogFeatures:
         cell_size: int = 8,
         nbins: int = 9,
         win_stride: int = 8,
+        compact: bool = True,
     ) -> None:
         levels = 0
         size = int(render_size)
@@ -64,18 +89,47 @@ class HogFeatures:
             )
         self.render_size = int(render_size)
         self.levels = levels
-        self.win_stride = (int(win_stride), int(win_stride))
-        self.hog = cv2.HOGDescriptor(
-            (win_size, win_size),
-            (block_size, block_size),
-            (block_stride, block_stride),
-            (cell_size, cell_size),
-            int(nbins),
-        )
-        per_window = ((win_size - block_size) // block_stride + 1) ** 2
-        per_window *= (block_size // cell_size) ** 2 * int(nbins)
-        windows = ((FEATURE_SIZE - win_size) // int(win_stride) + 1) ** 2
-        self.dim = per_window * windows
+        self.compact = bool(compact)
+        per_block = (block_size // cell_size) ** 2 * int(nbins)
+        per_window = ((win_size - block_size) // block_stride + 1) ** 2 * per_block
+        last_window = ((FEATURE_SIZE - win_size) // int(win_stride)) * int(win_stride)
+        windows = (last_window // int(win_stride) + 1) ** 2
+        self.descriptor_dim = per_window * windows
+        if self.compact:
+            covered = last_window + win_size
+            self.win_stride = (covered, covered)
+            self.hog = cv2.HOGDescriptor(
+                (covered, covered),
+                (block_size, block_size),
+                (block_stride, block_stride),
+                (cell_size, cell_size),
+                int(nbins),
+            )
+            starts = np.arange(0, covered - block_size + 1, block_stride)
+            windows_per_start = np.array(
+                [
+                    sum(
+                        1
+                        for p in range(0, last_window + 1, int(win_stride))
+                        if p <= a <= p + win_size - block_size
+                    )
+                    for a in starts
+                ]
+            )
+            per_position = np.outer(windows_per_start, windows_per_start).reshape(-1)
+            self.multiplicity = np.repeat(per_position, per_block).astype(np.float64)
+        else:
+            self.win_stride = (int(win_stride), int(win_stride))
+            self.hog = cv2.HOGDescriptor(
+                (win_size, win_size),
+                (block_size, block_size),
+                (block_stride, block_stride),
+                (cell_size, cell_size),
+                int(nbins),
+            )
+            self.multiplicity = np.ones(self.descriptor_dim)
+        self.dim = int(self.multiplicity.size)
+        self._root_multiplicity = np.sqrt(self.multiplicity).astype(np.float32)
 
     def downsample(self, frame: np.ndarray) -> np.ndarray:
         """The 125x125 RGB frame the policy sees."""
@@ -88,8 +142,16 @@ class HogFeatures:
         return frame
 
     def __call__(self, frame: np.ndarray) -> np.ndarray:
-        """HOG feature vector of a ``render_size`` frame, float32 in [0, 1]."""
+        """HOG feature vector (float32) of a ``render_size`` frame: HOG values in [0, 1],
+        times sqrt(multiplicity) when compact."""
         small = np.ascontiguousarray(self.downsample(frame))
         out = self.hog.compute(small, winStride=self.win_stride).reshape(-1)
         np.clip(out, 0.0, 1.0, out=out)
+        if self.compact:
+            out *= self._root_multiplicity
         return out
+
+    @property
+    def upper_bounds(self) -> np.ndarray:
+        """Largest value of each returned feature (sqrt(multiplicity)), float32."""
+        return self._root_multiplicity.copy()
