@@ -25,7 +25,7 @@ format:
 	$(PYTHON) -m ruff check --fix .
 
 bench:  ## speed benchmarks (print their figures; minutes)
-	$(PYTHON) benchmarks/bench_selectors.py
+	$(PYTHON) benchmarks/bench_selectors.py --driving
 	$(PYTHON) benchmarks/bench_driving_iteration.py
 
 reproduce-paper:  ## every figure and table into $(OUT) (SCALE=quick: minutes); re-run to resume

@@ -8,6 +8,15 @@ and the agreement of their risky/safe decisions (SPEC "Speed").
     python benchmarks/bench_selectors.py                       # n = 1000, 2000, 4000; d = 2000
     python benchmarks/bench_selectors.py --n 1000 2000 --d 1000
     python benchmarks/bench_selectors.py --paper               # n = 3000, d = 20000 (minutes)
+    python benchmarks/bench_selectors.py --driving             # real driving states (make bench)
+
+``--driving`` uses states of the driving domain instead of synthetic ones: frames from
+supervisor laps with random steering mixed in (so that the policy errs), each turned into
+both the compact HOG the environment observes (2,025 values) and the full OpenCV descriptor
+(27,225); the policy is ``LinearSVC(C=0.01)`` on the compact rows, sigma = sigma_r = 200 (the
+paper's). The engine path runs as a driving run does (compact rows plus the environment's
+``feature_weights``), the naive path runs ``OneClassSVM(kernel="rbf")`` on the full
+standardised descriptor: the same states and, exactly, the same distances.
 
 BLAS threads are left at their defaults.
 """
@@ -19,7 +28,7 @@ import time
 
 import numpy as np
 from sklearn.neighbors import NearestCentroid
-from sklearn.svm import OneClassSVM
+from sklearn.svm import LinearSVC, OneClassSVM
 
 from shiv.kernels import KernelEngine, solver_tol
 from shiv.selectors import SHIV
@@ -53,41 +62,100 @@ def naive_shiv(
     return ~(inside_s & outside_r)
 
 
+class _FixedPredictions:
+    """The policy's predictions on D and on D plus the appended states, for the naive path
+    (which sees the full descriptor rows of the same states)."""
+
+    def __init__(self, policy, X, X_naive, X1, X1_naive) -> None:
+        self._by_rows = {
+            X_naive.shape[0]: policy.predict(X),
+            X1_naive.shape[0]: policy.predict(X1),
+        }
+
+    def predict(self, X_naive: np.ndarray) -> np.ndarray:
+        return self._by_rows[X_naive.shape[0]]
+
+
 def timed(fn):
     start = time.perf_counter()
     out = fn()
     return out, time.perf_counter() - start
 
 
-def bench(n: int, d: int, m: int, seed: int, dtype: str) -> dict[str, float]:
-    rng = np.random.default_rng(seed)
-    X_all = hog_like(rng, n + 2 * m, d)
-    X, rollout, rollout2 = X_all[:n], X_all[n : n + m], X_all[n + m :]
-    rollout *= 1.2
-    w = rng.normal(size=d)
-    U = (X @ w > np.median(X @ w)).astype(int)
-    U[rng.random(n) < 0.1] ^= 1
-    policy = NearestCentroid().fit(
-        X, U
-    )  # cheap and, unlike a linear model with d > n, wrong on some states
-    probe = KernelEngine().fit(X[:300])
-    sigma = float(np.sqrt(np.median(probe.sqdist_) / 2.0))
+def driving_states(n: int, m: int, seed: int):
+    """n + 2m driving states as (compact rows, full rows, supervisor labels, weights)."""
+    from shiv.domains.driving import DrivingEnv
+    from shiv.domains.driving.features import HogFeatures
 
-    engine = KernelEngine(dtype=dtype)
+    env = DrivingEnv(trial_seed=seed)
+    full = HogFeatures(render_size=env.features.render_size, compact=False)
+    rng = np.random.default_rng(seed)
+    compact_rows, full_rows, labels = [], [], []
+    obs, _ = env.reset(seed=seed)
+    for t in range(n + 2 * m):
+        label = env.expert_action()
+        compact_rows.append(obs)
+        full_rows.append(full(env.renderer.frame(env.get_state().car)))
+        labels.append(label)
+        wander = 0.1 if t < n else 0.4  # roll-outs stray more than D
+        obs, *_ = env.step(int(rng.integers(3)) if rng.random() < wander else label)
+    compact_X = np.asarray(compact_rows, dtype=np.float64)
+    full_X = np.asarray(full_rows, dtype=np.float64)
+    return compact_X, full_X, np.asarray(labels), env.feature_weights
+
+
+def bench(n: int, d: int, m: int, seed: int, dtype: str, driving: bool = False) -> dict:
+    rng = np.random.default_rng(seed)
+    weights = None
+    if driving:
+        X_all, X_naive_all, U_all, weights = driving_states(n, m, seed)
+        U, U_roll = U_all[:n], U_all[n : n + m]
+        X, rollout, rollout2 = X_all[:n], X_all[n : n + m], X_all[n + m :]
+        X_naive, rollout_naive, rollout2_naive = (
+            X_naive_all[:n],
+            X_naive_all[n : n + m],
+            X_naive_all[n + m :],
+        )
+        d = X_naive.shape[1]
+        policy = LinearSVC(C=0.01, random_state=seed).fit(X, U)
+        sigma = 200.0
+    else:
+        X_all = hog_like(rng, n + 2 * m, d)
+        X, rollout, rollout2 = X_all[:n], X_all[n : n + m], X_all[n + m :]
+        rollout *= 1.2
+        X_naive, rollout_naive, rollout2_naive = X, rollout, rollout2
+        w = rng.normal(size=d)
+        U = (X @ w > np.median(X @ w)).astype(int)
+        U[rng.random(n) < 0.1] ^= 1
+        # cheap and, unlike a linear model with d > n, wrong on some states
+        policy = NearestCentroid().fit(X, U)
+        probe = KernelEngine().fit(X[:300])
+        sigma = float(np.sqrt(np.median(probe.sqdist_) / 2.0))
+
+    engine = KernelEngine(dtype=dtype, feature_weights=weights)
     shiv = SHIV(sigma, sigma, engine=engine)
     _, t_fit = timed(lambda: shiv.fit(X, U, policy))
     labels0 = shiv.labels_.copy()
     risky, t_score = timed(lambda: shiv.is_risky(rollout))
     X1 = np.vstack([X, rollout[risky]])
-    U1 = np.r_[U, policy.predict(rollout[risky])]
-    U1[n::2] ^= 1  # the supervisor corrects half of the appended states
+    X1_naive = np.vstack([X_naive, rollout_naive[risky]])
+    if driving:
+        U1 = np.r_[U, U_roll[risky]]
+    else:
+        U1 = np.r_[U, policy.predict(rollout[risky])]
+        U1[n::2] ^= 1  # the supervisor corrects half of the appended states
     _, t_refit = timed(lambda: shiv.fit(X1, U1, policy))
     risky2, t_score2 = timed(lambda: shiv.is_risky(rollout2))
 
-    mean, scale = engine.mean_, engine.scale_
-    naive_risky, t_naive_1 = timed(lambda: naive_shiv(policy, X, U, rollout, mean, scale, sigma))
+    naive_policy = _FixedPredictions(policy, X, X_naive, X1, X1_naive)
+    mean, scale = (X_naive.mean(0), X_naive.std(0)) if driving else (engine.mean_, engine.scale_)
+    if driving:
+        scale = np.where(scale > 0, scale, 1.0)
+    naive_risky, t_naive_1 = timed(
+        lambda: naive_shiv(naive_policy, X_naive, U, rollout_naive, mean, scale, sigma)
+    )
     naive_risky2, t_naive_2 = timed(
-        lambda: naive_shiv(policy, X1, U1, rollout2, mean, scale, sigma)
+        lambda: naive_shiv(naive_policy, X1_naive, U1, rollout2_naive, mean, scale, sigma)
     )
     engine_time = t_fit + t_score + t_refit + t_score2
     naive_time = t_naive_1 + t_naive_2
@@ -120,6 +188,11 @@ def main() -> None:
     parser.add_argument("--dtype", default="float64", choices=["float64", "float32"])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
+        "--driving",
+        action="store_true",
+        help="driving states: engine on the compact HOG, naive on the full 27,225 descriptor",
+    )
+    parser.add_argument(
         "--warmup-gb",
         type=float,
         default=2.0,
@@ -143,7 +216,7 @@ def main() -> None:
     )
     print(header)
     for n in sizes:
-        r = bench(n, d, args.queries, args.seed, args.dtype)
+        r = bench(n, d, args.queries, args.seed, args.dtype, driving=args.driving)
         print(
             f"{r['n']:>6} {r['d']:>6} {r['fit']:>7.2f} {r['score']:>7.2f} {r['refit']:>7.2f} "
             f"{r['score2']:>7.2f} {r['engine']:>7.2f} {r['naive1']:>7.2f} {r['naive2']:>7.2f} "
