@@ -145,6 +145,24 @@ def undefined_performance(results: pd.DataFrame | None) -> str | None:
     )
 
 
+def lower_threshold_sentence(reductions: pd.DataFrame, quantity: str) -> str:
+    """The reduction at the highest threshold both mean curves reach, if any ('' if none)."""
+    reached = reductions[reductions["reduction"].map(_finite)]
+    if reached.empty:
+        return ""
+    best = reached.sort_values("threshold").iloc[-1]
+    interval = ""
+    if _finite(best.get("ci_low")) and _finite(best.get("ci_high")):
+        interval = (
+            f", 95 % interval {fmt(best['ci_low'], quantity)} to {fmt(best['ci_high'], quantity)}"
+        )
+    return (
+        f" At {best['threshold']:.2f}, the highest threshold both reach, SHIV needs "
+        f"{fmt(best['reduction'], quantity)} fewer labels ({best['labels_shiv']:.0f} vs "
+        f"{best['labels_dagger']:.0f}{interval})."
+    )
+
+
 def reduction_sentence(row: pd.Series, reduction_csv: Path, results: pd.DataFrame | None) -> str:
     """One sentence on the headline query reduction of a learning-curve figure."""
     q = row["quantity"]
@@ -165,6 +183,7 @@ def reduction_sentence(row: pd.Series, reduction_csv: Path, results: pd.DataFram
         return (
             f"No reduction is measurable: {who} normalised performance "
             f"{head['threshold']:.2f}{within} (paper: {fmt(row['paper'], q)})."
+            + lower_threshold_sentence(pd.read_csv(reduction_csv), q)
         )
     threshold = float(pd.read_csv(reduction_csv)["threshold"].iloc[0])
     text = (

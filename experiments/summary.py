@@ -49,10 +49,15 @@ def reduction_rows(artifact: str, artifact_dir: Path | None) -> list[dict]:
         return [{**row, "ours": NAN, "ci_low": NAN, "ci_high": NAN}]
     table = pd.read_csv(path)
     head = table.iloc[0]  # the artifact's headline threshold comes first
+    ours = float(head["reduction"])
+    if ours != ours:
+        # The mean curves never reach the threshold: an interval from the bootstrap
+        # resamples that happen to reach it would describe a quantity we do not report.
+        return [{**row, "ours": NAN, "ci_low": NAN, "ci_high": NAN}]
     return [
         {
             **row,
-            "ours": float(head["reduction"]),
+            "ours": ours,
             "ci_low": float(head["ci_low"]),
             "ci_high": float(head["ci_high"]),
         }
