@@ -1,8 +1,11 @@
 """Linear SVM policy solved in the dual on a shared, incrementally grown Gram matrix.
 
-The driving domain's policy is a linear SVM with slack penalty C = 0.01 (paper Sec. VI-A.1)
-on 27,225 HOG features. ``LinearSVC`` (liblinear, primal/dual coordinate descent over the
-features) needs 14-90 s per fit at the sizes DAgger reaches (n = 1,200 ... 5,400). With
+The driving domain's policy is a linear SVM with slack penalty C = 0.01 (paper Sec. VI-A.1).
+On the full 27,225-value HOG descriptor ``LinearSVC`` (liblinear, primal/dual coordinate
+descent over the features) needs 14-90 s per fit at the sizes DAgger reaches (n = 1,200 ...
+5,400); on the compact HOG the environment now observes (2,025 values, the same inner
+products) it needs under a second, so driving uses ``LinearSVC`` again and this estimator
+is the option ``policy=gram_linear_svm`` for data with many more features than rows. With
 n << d the dual is much cheaper: its only data is the n x n linear Gram matrix G = X X^T,
 which libsvm (``SVC(kernel="precomputed")``) solves in 0.05-0.15 s per binary problem at
 n = 4,300 (measured on driving DAgger data), and G can be grown

@@ -1,7 +1,8 @@
 """One cache of squared distances behind every kernel computation of a run (SPEC "Speed").
 
 Each online iteration of SHIV (paper Sec. V) appends the risky roll-out states to D and
-refits the one-class SVMs of Eq. 4-5. At paper scale (HOG features, d ~ 27,000; D grows
+refits the one-class SVMs of Eq. 4-5. At paper scale (HOG features: 27,225 values, stored
+as 2,025 with ``feature_weights``, see :mod:`shiv.domains.driving.features`; D grows
 from ~1,200 to ~5,500 states; ~700 states scored per iteration) the cost is dominated by
 the inner products of the feature vectors, not by the SVM solver. The squared distances
 between standardised rows do not depend on the bandwidth, so one matrix serves every
@@ -131,8 +132,10 @@ class KernelEngine:
     Memory (what is held; ``nbytes`` reports it): the standardised rows (n x d), their
     squared norms (n), the squared-distance matrix (n x n) and the query cache
     (<= ``query_cache_rows`` x n distances plus a hash and a norm per row), all in ``dtype``.
-    Paper scale, float64, n = 5,500, d = 27,926: rows 1.23 GB, distances 242 MB, cache at
-    most 180 MB (float32: half). The buffers are allocated with headroom (first fit:
+    Paper-scale driving, float64, n = 5,500: rows 89 MB on the compact HOG the environment
+    observes (d = 2,025; 1.20 GB on the full 27,225-value descriptor), distances 242 MB,
+    cache at most 180 MB (float32: half); a whole paper-scale driving run peaks at about
+    0.7 GB resident (BENCHMARKS.md). The buffers are allocated with headroom (first fit:
     max(2 n0, n0 + 4096) rows, then x1.5 when full) so that growing D copies rarely;
     the unused part is reserved address space that is never written, hence not resident.
     Transient peaks: a reallocation briefly holds old and new buffers; fitting a one-class
