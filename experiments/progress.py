@@ -1,10 +1,13 @@
 """An overall progress display for a reproduction: runs finished / total, elapsed, remaining.
 
 Launchers (joblib, Ray, submitit) run jobs in processes or on machines we do not control, so
-the display does not hook into them: a background thread counts the finished
-``results.csv`` files below the sweep directories (each is written atomically as a run's
-last step, so a file that exists is a finished run). The bar is a ``tqdm`` bar, which turns
-itself off when stderr is not a terminal; the per-run bars are the runs' own.
+the display does not hook into them: a background thread counts the runs below the sweep
+directories that this reproduction has finished, i.e. whose ``results.csv`` (written
+atomically as a run's last step) is newer than the reproduction's start, or whose finished
+results a run of this reproduction reused (it touches ``.reused`` beside them). A results
+file left by an earlier reproduction does not count by itself: after a code or parameter
+change it is stale and will be recomputed. The bar is a ``tqdm`` bar, which turns itself off
+when stderr is not a terminal; the per-run bars are the runs' own.
 """
 
 from __future__ import annotations
@@ -17,18 +20,37 @@ from pathlib import Path
 from shiv.experiments.io import find_results
 from tqdm.auto import tqdm
 
+from shiv.run_identity import REUSED_FILE
 
-def count_finished(sweep_dirs: Sequence[tuple[Path, int]]) -> int:
-    """Finished runs below each directory, at most its number of jobs, summed."""
-    return sum(min(len(find_results(d)) if d.is_dir() else 0, n) for d, n in sweep_dirs)
+
+def _finished_since(results: Path, since: float | None) -> bool:
+    if since is None:
+        return True
+    reused = results.parent / REUSED_FILE
+    times = [results.stat().st_mtime]
+    if reused.is_file():
+        times.append(reused.stat().st_mtime)
+    return max(times) >= since
+
+
+def count_finished(sweep_dirs: Sequence[tuple[Path, int]], since: float | None = None) -> int:
+    """Runs below each directory finished (or reused) at or after ``since`` (a file-system
+    time; None: every finished run), at most the directory's number of jobs, summed."""
+    return sum(
+        min(sum(_finished_since(p, since) for p in find_results(d)) if d.is_dir() else 0, n)
+        for d, n in sweep_dirs
+    )
 
 
 class SweepProgress:
     """A context manager that shows runs done / total while sweeps run.
 
-    ``sweep_dirs`` pairs every sweep directory with its number of jobs. Runs already finished
-    when the display starts (a resumed reproduction) count as done, and tqdm's rate, hence
-    the estimate of the time remaining, is taken over the runs finished since.
+    ``sweep_dirs`` pairs every sweep directory with its number of jobs. ``since`` (a
+    file-system time, e.g. the modification time of a file written at the start) makes only
+    runs finished or reused from then on count; None counts every finished run found. In a
+    resumed reproduction the reused runs are counted as their jobs find them (a second or so
+    each), so the estimate of the time remaining is low at first and settles as real runs
+    finish.
     """
 
     def __init__(
@@ -37,8 +59,10 @@ class SweepProgress:
         description: str = "runs",
         interval_s: float = 1.0,
         disable: bool | None = None,
+        since: float | None = None,
     ) -> None:
         self.sweep_dirs = [(Path(d), int(n)) for d, n in sweep_dirs]
+        self.since = since
         self.description = description
         self.interval_s = interval_s
         self.disable = disable
@@ -48,7 +72,7 @@ class SweepProgress:
         self._bar: tqdm | None = None
 
     def __enter__(self) -> SweepProgress:
-        done = count_finished(self.sweep_dirs)
+        done = count_finished(self.sweep_dirs, self.since)
         self._bar = tqdm(
             total=self.total,
             initial=done,
@@ -72,7 +96,7 @@ class SweepProgress:
 
     def refresh(self) -> int:
         """Recount the finished runs now; return the count."""
-        done = count_finished(self.sweep_dirs)
+        done = count_finished(self.sweep_dirs, self.since)
         if self._bar is not None and done != self._bar.n:
             self._bar.update(done - self._bar.n)
         return done

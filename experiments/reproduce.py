@@ -204,6 +204,15 @@ def write_outputs(out: Path, done: dict[str, Path], scale: str) -> None:
     write_report(out, summary, done, scale)
 
 
+def start_stamp(directory: Path) -> float:
+    """Write ``directory/.started`` and return its modification time: the reproduction's
+    start on the clock of the file system the runs write to (which may be a cluster's)."""
+    directory.mkdir(parents=True, exist_ok=True)
+    stamp = directory / ".started"
+    stamp.write_text(f"{time.time()}\n")
+    return stamp.stat().st_mtime
+
+
 def reproduce(
     scale: str = "paper",
     out: str | Path = "outputs/paper",
@@ -239,6 +248,7 @@ def reproduce(
             [(p.sweep_dir, p.n_runs) for p in plans],
             description=f"reproduce ({scale})",
             disable=None if progress is None else not progress,
+            since=start_stamp(out / "logs"),
         ) as bar:
             for plan in plans:
                 bar.set_stage(plan.name)

@@ -31,7 +31,7 @@ from shiv.run import (
     make_selector,
     parameter_columns,
 )
-from shiv.run_identity import config_fingerprint, finished_results
+from shiv.run_identity import config_fingerprint, finished_results, mark_reused
 from shiv.seeding import derive_seed
 from shiv.selectors.losses import surrogate_loss
 from shiv.supervisor import Supervisor, stack_controls
@@ -50,6 +50,7 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
     out = Path(output_dir if output_dir is not None else cfg.output_dir)
     fingerprint = config_fingerprint(cfg)
     if cfg.resume and (done := finished_results(out, fingerprint)) is not None:
+        mark_reused(out, fingerprint)
         return done
     out.mkdir(parents=True, exist_ok=True)
     seed = int(cfg.seed)

@@ -21,7 +21,7 @@ from shiv.domains.base import ShivEnv
 from shiv.learner import OnlineLearner
 from shiv.results import RESULTS_FILE, plot_run, write_csv_atomic
 from shiv.rollout import rollout
-from shiv.run_identity import config_fingerprint, finished_results
+from shiv.run_identity import config_fingerprint, finished_results, mark_reused
 from shiv.seeding import derive_seed
 from shiv.supervisor import stack_controls
 
@@ -136,6 +136,7 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
     fingerprint = config_fingerprint(cfg)
     if cfg.resume and (done := finished_results(out, fingerprint)) is not None:
         log.info("%s already holds a finished run of this config; not recomputed", out)
+        mark_reused(out, fingerprint)
         return done
     out.mkdir(parents=True, exist_ok=True)
     seed = int(cfg.seed)

@@ -21,6 +21,11 @@ from omegaconf import DictConfig, OmegaConf
 import shiv
 from shiv.results import RESULTS_FILE
 
+#: Touched in a run directory each time a later invocation reuses its finished results, so
+#: that a progress display can count reused runs without reading the launchers' state
+#: (the results file itself is never rewritten: its modification time proves it).
+REUSED_FILE = ".reused"
+
 #: Top-level keys that do not change what a run computes.
 BOOKKEEPING = ("output_dir", "progress", "pictures", "resume", "sweep")
 
@@ -56,3 +61,8 @@ def finished_results(out_dir: str | Path, fingerprint: str) -> pd.DataFrame | No
     if "config_hash" not in frame or frame.empty:
         return None
     return frame if (frame["config_hash"].astype(str) == fingerprint).all() else None
+
+
+def mark_reused(out_dir: str | Path, fingerprint: str) -> None:
+    """Record that the finished run in ``out_dir`` was reused (see ``REUSED_FILE``)."""
+    (Path(out_dir) / REUSED_FILE).write_text(fingerprint + "\n")

@@ -338,3 +338,47 @@ def test_an_unreached_headline_threshold_has_no_interval_in_the_summary(tmp_path
     (row,) = reduction_rows("fig5_needle", tmp_path)
     assert row["quantity"] == "needle_query_reduction"
     assert all(row[k] != row[k] for k in ("ours", "ci_low", "ci_high"))
+
+
+def test_progress_counts_only_runs_finished_or_reused_by_this_reproduction(tmp_path):
+    import os
+
+    from shiv.experiments.progress import count_finished
+
+    from shiv.run_identity import mark_reused
+
+    sweep = tmp_path / "sweep"
+    stale, reused, fresh = (sweep / name for name in ("stale", "reused", "fresh"))
+    for run_dir in (stale, reused, fresh):
+        run_dir.mkdir(parents=True)
+        (run_dir / "results.csv").write_text("config_hash\nabc\n")
+        os.utime(run_dir / "results.csv", (1_000_000, 1_000_000))
+    since = (tmp_path / "stamp").write_text("") or (tmp_path / "stamp").stat().st_mtime
+    dirs = [(sweep, 3)]
+    assert count_finished(dirs) == 3
+    assert count_finished(dirs, since) == 0
+    mark_reused(reused, "abc")
+    (fresh / "results.csv").write_text("config_hash\ndef\n")
+    assert count_finished(dirs, since) == 2
+    assert count_finished([(sweep, 1)], since) == 1
+
+
+def test_reusing_a_finished_run_leaves_its_results_untouched_and_marks_it(tmp_path):
+    from hydra import compose, initialize_config_module
+
+    from shiv.config import register_configs
+    from shiv.run import run
+    from shiv.run_identity import REUSED_FILE
+
+    register_configs()
+    with initialize_config_module(config_module="shiv.conf", version_base=None):
+        cfg = compose("config", overrides=["scale=quick", "iterations=1", "progress=false"])
+    first = run(cfg, output_dir=tmp_path)
+    stat = (tmp_path / "results.csv").stat()
+    assert not (tmp_path / REUSED_FILE).exists()
+    again = run(cfg, output_dir=tmp_path)
+    after = (tmp_path / "results.csv").stat()
+    assert (after.st_ino, after.st_mtime_ns) == (stat.st_ino, stat.st_mtime_ns)
+    assert (tmp_path / REUSED_FILE).is_file()
+    pd.testing.assert_frame_equal(again, pd.read_csv(tmp_path / "results.csv"))
+    assert again["cost"].tolist() == first["cost"].tolist()
