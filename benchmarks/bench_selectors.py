@@ -30,7 +30,7 @@ import numpy as np
 from sklearn.neighbors import NearestCentroid
 from sklearn.svm import LinearSVC, OneClassSVM
 
-from shiv.kernels import KernelEngine, solver_tol
+from shiv.kernels import KernelEngine, fit_standardisation, solver_tol
 from shiv.selectors import SHIV
 
 
@@ -45,10 +45,10 @@ def hog_like(rng: np.random.Generator, n: int, d: int) -> np.ndarray:
 
 
 def naive_shiv(
-    policy, X: np.ndarray, U: np.ndarray, Xq: np.ndarray, mean, scale, sigma: float
+    predicted: np.ndarray, X: np.ndarray, U: np.ndarray, Xq: np.ndarray, mean, scale, sigma: float
 ) -> np.ndarray:
     """SHIV's Eq. 4-5 with two rbf OneClassSVMs on the standardised rows (same tolerances)."""
-    labels = np.where(policy.predict(X) == U, 1, -1)
+    labels = np.where(predicted == U, 1, -1)
     Z, Zq = (X - mean) / scale, (Xq - mean) / scale
     safe, risky = Z[labels == 1], Z[labels == -1]
     gamma = 1.0 / (2.0 * sigma * sigma)
@@ -60,20 +60,6 @@ def naive_shiv(
     g_r = OneClassSVM(kernel="rbf", gamma=gamma, nu=1e-3, tol=tol_r).fit(risky)
     outside_r = g_r.decision_function(Zq) < -tol_r
     return ~(inside_s & outside_r)
-
-
-class _FixedPredictions:
-    """The policy's predictions on D and on D plus the appended states, for the naive path
-    (which sees the full descriptor rows of the same states)."""
-
-    def __init__(self, policy, X, X_naive, X1, X1_naive) -> None:
-        self._by_rows = {
-            X_naive.shape[0]: policy.predict(X),
-            X1_naive.shape[0]: policy.predict(X1),
-        }
-
-    def predict(self, X_naive: np.ndarray) -> np.ndarray:
-        return self._by_rows[X_naive.shape[0]]
 
 
 def timed(fn):
@@ -147,15 +133,18 @@ def bench(n: int, d: int, m: int, seed: int, dtype: str, driving: bool = False) 
     _, t_refit = timed(lambda: shiv.fit(X1, U1, policy))
     risky2, t_score2 = timed(lambda: shiv.is_risky(rollout2))
 
-    naive_policy = _FixedPredictions(policy, X, X_naive, X1, X1_naive)
-    mean, scale = (X_naive.mean(0), X_naive.std(0)) if driving else (engine.mean_, engine.scale_)
+    # The naive path sees the full descriptors of the same states; the policy's predictions
+    # are those it makes on them (the compact rows give the same inner products).
+    predicted, predicted1 = policy.predict(X), policy.predict(X1)
     if driving:
-        scale = np.where(scale > 0, scale, 1.0)
+        mean, scale = fit_standardisation(X_naive)
+    else:
+        mean, scale = engine.mean_, engine.scale_
     naive_risky, t_naive_1 = timed(
-        lambda: naive_shiv(naive_policy, X_naive, U, rollout_naive, mean, scale, sigma)
+        lambda: naive_shiv(predicted, X_naive, U, rollout_naive, mean, scale, sigma)
     )
     naive_risky2, t_naive_2 = timed(
-        lambda: naive_shiv(naive_policy, X1_naive, U1, rollout2_naive, mean, scale, sigma)
+        lambda: naive_shiv(predicted1, X1_naive, U1, rollout2_naive, mean, scale, sigma)
     )
     engine_time = t_fit + t_score + t_refit + t_score2
     naive_time = t_naive_1 + t_naive_2

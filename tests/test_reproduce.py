@@ -353,7 +353,8 @@ def test_progress_counts_only_runs_finished_or_reused_by_this_reproduction(tmp_p
         run_dir.mkdir(parents=True)
         (run_dir / "results.csv").write_text("config_hash\nabc\n")
         os.utime(run_dir / "results.csv", (1_000_000, 1_000_000))
-    since = (tmp_path / "stamp").write_text("") or (tmp_path / "stamp").stat().st_mtime
+    (tmp_path / "stamp").write_text("")
+    since = (tmp_path / "stamp").stat().st_mtime
     dirs = [(sweep, 3)]
     assert count_finished(dirs) == 3
     assert count_finished(dirs, since) == 0
