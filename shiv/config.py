@@ -10,11 +10,20 @@ done, so a bad value never leaves a half-written run behind.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, SI, DictConfig, OmegaConf
+
+from shiv.selectors.shiv_selector import CARVE_OUTS, EPS_RULES, parse_eps
+
+STANDARDISE = ("refit", "frozen")
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 class ConfigError(ValueError):
@@ -38,10 +47,16 @@ class ScaleSizes:
 
 @dataclass
 class KernelConfig:
-    """The run's kernel engine: storage precision and the standardisation floor."""
+    """The run's kernel engine: storage precision, when to standardise, and its floor.
+
+    ``standardise``: ``refit`` re-estimates the per-feature scale on the current D at every
+    fit (the authors' code refits ``StandardScaler`` each time it trains); ``frozen`` keeps
+    the scale of D0 (this project's earlier behaviour, kept as an ablation).
+    """
 
     dtype: str = "float64"
     min_scale: float = 0.0
+    standardise: str = "refit"
 
 
 @dataclass
@@ -57,7 +72,7 @@ class DomainConfig(ScaleSizes):
     env: dict[str, Any] = MISSING
     sigma: float = MISSING
     sigma_r: float = MISSING
-    eps: float | None = None
+    eps: Any = None
     stop_cost: float | None = None
     supervisor_episodes: int = 1
     kernel: KernelConfig = field(default_factory=KernelConfig)
@@ -95,7 +110,20 @@ class SHIVConfig(MethodConfig):
     sigma_r: float = SI("${domain.sigma_r}")
     nu: float = 0.1
     nu_r: float = 1e-3
-    eps: float | None = SI("${domain.eps}")
+    eps: Any = SI("${domain.eps}")
+    carve_out: str = "eq4"
+
+
+@dataclass
+class RandomConfig(MethodConfig):
+    """The random control: ``rate`` (a share of each roll-out), ``counts`` (queries per
+    iteration), or ``match_dir`` (a sweep directory of runs to match, seed by seed)."""
+
+    _target_: str = "shiv.selectors.RandomQuery"
+    name: str = "random"
+    rate: float | None = None
+    counts: list[int] | None = None
+    match_dir: str | None = None
 
 
 @dataclass
@@ -176,6 +204,7 @@ METHOD_SCHEMAS: dict[str, type[MethodConfig]] = {
     "mmd": MMDConfig,
     "confidence": ConfidenceConfig,
     "qbc": QBCConfig,
+    "random": RandomConfig,
 }
 
 
@@ -206,10 +235,11 @@ def validate(cfg: DictConfig) -> None:
     _require(cfg.experiment in EXPERIMENTS, "experiment", cfg.experiment, f"one of {EXPERIMENTS}")
     for name in cfg.query_selection.methods:
         _require(
-            name in METHOD_SCHEMAS,
+            name in METHOD_SCHEMAS and name != "random",
             "query_selection.methods",
             name,
-            f"selector names from {sorted(METHOD_SCHEMAS)}",
+            f"selector names from {sorted(set(METHOD_SCHEMAS) - {'random'})} (the random "
+            "control of Fig. 6 is computed from each selector's query rate)",
         )
     _require(cfg.seed >= 0, "seed", cfg.seed, "an integer >= 0")
     kernel = cfg.domain.kernel
@@ -220,15 +250,65 @@ def validate(cfg: DictConfig) -> None:
         "'float64' or 'float32'",
     )
     _require(kernel.min_scale >= 0, "domain.kernel.min_scale", kernel.min_scale, "a value >= 0")
+    _require(
+        kernel.standardise in STANDARDISE,
+        "domain.kernel.standardise",
+        kernel.standardise,
+        f"one of {STANDARDISE}",
+    )
     method = cfg.method
     for key in ("sigma", "sigma_r"):
         if key in method:
-            _require(method[key] > 0, f"method.{key}", method[key], "a bandwidth > 0")
+            _require(
+                _finite(method[key]) and method[key] > 0,
+                f"method.{key}",
+                method[key],
+                "a finite bandwidth > 0",
+            )
     for key in ("nu", "nu_r", "quantile", "subsample"):
         if key in method:
-            _require(0 < method[key] <= 1, f"method.{key}", method[key], "a value in (0, 1]")
-    if method.get("eps") is not None:
-        _require(method.eps >= 0, "method.eps", method.eps, "null (the default) or >= 0")
+            _require(
+                _finite(method[key]) and 0 < method[key] <= 1,
+                f"method.{key}",
+                method[key],
+                "a value in (0, 1]",
+            )
+    if "eps" in method:
+        try:
+            parse_eps(method.eps)
+        except ValueError:
+            _require(False, "method.eps", method.eps, EPS_RULES)
+    if "carve_out" in method:
+        _require(
+            method.carve_out in CARVE_OUTS,
+            "method.carve_out",
+            method.carve_out,
+            f"one of {CARVE_OUTS}",
+        )
+    if method.name == "random":
+        given = [k for k in ("rate", "counts", "match_dir") if method.get(k) is not None]
+        _require(
+            len(given) == 1,
+            "method",
+            "random",
+            "exactly one of method.rate (a share in (0, 1]), method.counts (queries per "
+            f"iteration) or method.match_dir (runs to match); given: {given or 'none'}",
+        )
+        if method.get("rate") is not None:
+            _require(
+                _finite(method.rate) and 0 < method.rate <= 1,
+                "method.rate",
+                method.rate,
+                "a value in (0, 1]",
+            )
+        if method.get("counts") is not None:
+            counts = list(method.counts)
+            _require(
+                bool(counts) and all(c >= 0 for c in counts),
+                "method.counts",
+                counts,
+                "a non-empty list of integers >= 0",
+            )
     if "n_members" in method:
         _require(method.n_members >= 2, "method.n_members", method.n_members, "an integer >= 2")
     _require(

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -27,7 +27,13 @@ from shiv.supervisor import Supervisor, stack_controls
 
 @dataclass
 class IterationResult:
-    """What one iteration measured; ``states_labeled`` counts the online queries in D_k."""
+    """What one iteration measured; ``states_labeled`` counts the online queries in D_k.
+
+    ``n_queried`` is the number of states asked at this iteration (0 at the last, which is
+    evaluated only), ``flags`` the share of the roll-out's states flagged for each of the
+    selector's ``flag_reasons`` (they sum to ``query_rate``; empty when nothing was scored),
+    ``diagnostics`` what the selector's fit chose (e.g. SHIV's eps and |D_r|).
+    """
 
     iteration: int
     states_labeled: int
@@ -38,6 +44,16 @@ class IterationResult:
     wall_time_s: float
     trajectory: Trajectory
     timings: dict[str, float]
+    n_queried: int = 0
+    flags: dict[str, float] = field(default_factory=dict)
+    diagnostics: dict[str, float] = field(default_factory=dict)
+
+
+def explain(selector: Any, X: np.ndarray) -> dict[str, np.ndarray]:
+    """The selector's flag reasons for ``X`` (``{"risky": is_risky(X)}`` if it has none)."""
+    if hasattr(selector, "explain"):
+        return selector.explain(X)
+    return {"risky": np.asarray(selector.is_risky(X), dtype=bool)}
 
 
 class _Stopwatch:
@@ -113,12 +129,18 @@ class OnlineLearner:
             )
             query_rate = float("nan")
             n_train = len(X)
+            flags: dict[str, float] = {}
+            diagnostics: dict[str, float] = {}
+            picked = np.empty(0, dtype=int)
             if not done:
                 with clock("selector_fit"):
                     self.selector.fit(X, U, policy)
                 with clock("selector_score"):
-                    risky = np.asarray(self.selector.is_risky(trajectory.features), dtype=bool)
+                    reasons = explain(self.selector, trajectory.features)
+                risky = np.logical_or.reduce([np.asarray(m, dtype=bool) for m in reasons.values()])
                 query_rate = float(risky.mean())
+                flags = {name: float(np.mean(mask)) for name, mask in reasons.items()}
+                diagnostics = dict(getattr(self.selector, "diagnostics", dict)())
                 picked = np.flatnonzero(risky)
                 if picked.size:
                     with clock("supervisor"):
@@ -136,6 +158,9 @@ class OnlineLearner:
                     wall_time_s=time.perf_counter() - start,
                     trajectory=trajectory,
                     timings=clock.seconds,
+                    n_queried=int(picked.size),
+                    flags=flags,
+                    diagnostics=diagnostics,
                 )
             )
             bar.set_postfix(cost=f"{trajectory.cost:.3g}", labeled=labeled_before)

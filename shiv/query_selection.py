@@ -6,7 +6,9 @@ queries of any learner). A state is *truly risky* where the policy's control dif
 supervisor's (0-1 loss; for continuous controls, where the L2 error exceeds the median
 training error). Per selector we report the share of truly risky states it calls safe (the
 paper's metric) and the share of all states it flags (a selector that flags everything misses
-nothing, so the two belong together).
+nothing, so the two belong together), and, per reason the selector has (SHIV: outside g_s,
+inside g_r, both), the share of states it flagged for that reason: the ``flag_*`` columns,
+in percent like ``query_rate``.
 """
 
 from __future__ import annotations
@@ -20,10 +22,12 @@ from omegaconf import DictConfig, OmegaConf
 from sklearn.base import is_classifier
 
 from shiv.config import METHOD_SCHEMAS
+from shiv.learner import explain
 from shiv.policies import fit_policy
 from shiv.results import RESULTS_FILE, write_csv_atomic
 from shiv.rollout import policy_controller, rollout
 from shiv.run import (
+    DIAGNOSTIC_COLUMNS,
     build_engine,
     build_env,
     build_policy,
@@ -68,7 +72,8 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
     rows = []
     for name in cfg.query_selection.methods:
         selector = selector_from_schema(cfg, name, engine).fit(X0, U0, policy)
-        flagged = np.asarray(selector.is_risky(trajectory.features), dtype=bool)
+        reasons = explain(selector, trajectory.features)
+        flagged = np.logical_or.reduce(list(reasons.values()))
         n_risky = int(risky_truth.sum())
         missed = int((risky_truth & ~flagged).sum())
         rows.append(
@@ -83,6 +88,9 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
                 "n_flagged": int(flagged.sum()),
                 "miss_rate": 100.0 * missed / n_risky if n_risky else float("nan"),
                 "query_rate": 100.0 * float(flagged.mean()),
+                **{f"flag_{r}": 100.0 * float(mask.mean()) for r, mask in reasons.items()},
+                **{key: float("nan") for key in DIAGNOSTIC_COLUMNS},
+                **selector.diagnostics(),
                 "d0_size": len(X0),
                 "rollout_cost": trajectory.cost,
                 "feature_dim": env.feature_dim,

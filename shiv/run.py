@@ -15,8 +15,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from hydra.utils import instantiate
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf, open_dict
 
+from shiv.config import ConfigError
 from shiv.domains.base import ShivEnv
 from shiv.learner import OnlineLearner
 from shiv.results import RESULTS_FILE, plot_run, write_csv_atomic
@@ -65,7 +66,8 @@ def build_policy(cfg: DictConfig) -> Any:
 def make_selector(method: DictConfig, engine: Any, seed: int) -> Any:
     """Instantiate a method config, giving it the run's kernel engine and seed if it takes them."""
     params = OmegaConf.to_container(method, resolve=True)
-    params.pop("name")
+    for key in ("name", "match_dir"):
+        params.pop(key, None)
     selector = instantiate(params)
     if "engine" in selector.get_params():
         selector.set_params(engine=engine)
@@ -130,9 +132,53 @@ def parameter_columns(cfg: DictConfig) -> dict[str, Any]:
     return flat
 
 
+#: Diagnostic columns every results.csv has (NaN where the selector does not define them).
+DIAGNOSTIC_COLUMNS = ("eps", "d_r_size", "d_r_fraction")
+
+
+def matched_counts(results_csv: Path) -> list[int]:
+    """Queries per online iteration of a finished run, from its ``results.csv``.
+
+    Iteration k asked ``states_labeled[k+1] - states_labeled[k]`` states (the ``n_queried``
+    column where present); the last, evaluated-only iteration asks none and is left out.
+    """
+    frame = pd.read_csv(results_csv).sort_values("iteration")
+    if "n_queried" in frame:
+        counts = frame["n_queried"].to_numpy()[:-1]
+    else:
+        counts = np.diff(frame["states_labeled"].to_numpy())
+    return [int(c) for c in counts] or [0]
+
+
+def resolve_matched_counts(cfg: DictConfig) -> DictConfig:
+    """``method.match_dir`` turned into ``method.counts`` (the random control of SPEC
+    "Fidelity discipline": as many queries per iteration as the run it matches).
+
+    The run matched is ``<match_dir>/seed<seed>/results.csv``. The counts are written into
+    the config before the run's fingerprint is taken, so a changed reference run changes
+    the random control's identity too and resume recomputes it.
+    """
+    match_dir = cfg.method.get("match_dir")
+    if not match_dir:
+        return cfg
+    path = Path(match_dir) / f"seed{int(cfg.seed)}" / RESULTS_FILE
+    if not path.is_file():
+        raise ConfigError(
+            f"method.match_dir={match_dir!r} is not allowed: it must hold seed<seed>/"
+            f"{RESULTS_FILE} of a finished run to match, and {path} does not exist"
+        )
+    cfg = cfg.copy()
+    with open_dict(cfg):
+        cfg.method.counts = matched_counts(path)
+        cfg.method.match_dir = None
+    log.info("random control matched to %s: %s queries per iteration", path, cfg.method.counts)
+    return cfg
+
+
 def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
     """Run one experiment described by ``cfg``; return (and save) its per-iteration results."""
     out = Path(output_dir if output_dir is not None else cfg.output_dir)
+    cfg = resolve_matched_counts(cfg)
     fingerprint = config_fingerprint(cfg)
     if cfg.resume and (done := finished_results(out, fingerprint)) is not None:
         log.info("%s already holds a finished run of this config; not recomputed", out)
@@ -144,10 +190,11 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
     env = build_env(cfg)
     X0, U0 = collect_demonstrations(env, cfg.demo_episodes, cfg.demo_horizon, seed)
     c_sup = supervisor_cost(env, cfg.domain.supervisor_episodes, cfg.horizon, seed)
+    selector = build_selector(cfg, env)
     learner = OnlineLearner(
         env,
         build_policy(cfg),
-        build_selector(cfg, env),
+        selector,
         iterations=int(cfg.iterations),
         horizon=int(cfg.horizon),
         seed=seed,
@@ -174,6 +221,13 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
             "supervisor_cost": c_sup,
             "train_error": h.train_error,
             "query_rate": h.query_rate,
+            "n_queried": h.n_queried,
+            **{
+                f"flag_{reason}": h.flags.get(reason, float("nan"))
+                for reason in getattr(selector, "flag_reasons", ("risky",))
+            },
+            **{key: h.diagnostics.get(key, float("nan")) for key in DIAGNOSTIC_COLUMNS},
+            **{k: v for k, v in h.diagnostics.items() if k not in DIAGNOSTIC_COLUMNS},
             "feature_dim": env.feature_dim,
             "observation_dim": int(np.prod(env.observation_space.shape)),
             "wall_time_s": h.wall_time_s,

@@ -20,7 +20,15 @@ def options(group: str) -> list[str]:
 def test_groups_have_the_documented_options():
     assert options("domain") == ["driving", "grasping", "needle"]
     assert options("policy") == ["gram_linear_svm", "kernel_ridge", "linear_svm"]
-    assert options("method") == ["confidence", "dagger", "mmd", "novelty", "qbc", "shiv"]
+    assert options("method") == [
+        "confidence",
+        "dagger",
+        "mmd",
+        "novelty",
+        "qbc",
+        "random",
+        "shiv",
+    ]
     assert options("scale") == ["paper", "quick"]
     assert "none" in options("sweep")
 
@@ -33,6 +41,10 @@ def test_every_domain_method_scale_composes(compose_cfg, domain, method, scale):
     if method == "confidence" and cfg.policy.kind == "regressor":
         with pytest.raises(ConfigError, match="classifier"):
             validate(cfg)
+    elif method == "random":
+        with pytest.raises(ConfigError, match="method.rate"):
+            validate(cfg)
+        validate(compose_cfg([f"domain={domain}", "method=random", "method.rate=0.3"]))
     else:
         validate(cfg)
         assert cfg.method.name == method

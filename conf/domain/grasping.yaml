@@ -28,7 +28,7 @@ domain:
   demo_horizon: 200
   sigma: 6.0
   sigma_r: 5.0
-  eps: null                       # median training L2 error
+  eps: median                     # the paper's text: the median training L2 error
   quick:
     iterations: 2
     horizon: 200

@@ -28,7 +28,7 @@ domain:
   demo_horizon: 80
   sigma: 2.0
   sigma_r: 1.0
-  eps: null                       # median training L2 error
+  eps: median                     # the paper's text: the median training L2 error
   quick:
     iterations: 3
     horizon: 40

@@ -12,6 +12,7 @@ from shiv.selectors.committee import QueryByCommittee
 from shiv.selectors.confidence import Confidence
 from shiv.selectors.mmd import MMD
 from shiv.selectors.novelty import NoveltyOCSVM
+from shiv.selectors.random_query import RandomQuery
 from shiv.selectors.shiv_selector import SHIV
 
 __all__ = [
@@ -22,4 +23,5 @@ __all__ = [
     "NoveltyOCSVM",
     "QueryByCommittee",
     "QuerySelector",
+    "RandomQuery",
 ]

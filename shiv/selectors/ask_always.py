@@ -11,6 +11,8 @@ from shiv.selectors.base import QuerySelector, check_states, check_training_data
 class AskAlways(QuerySelector):
     """Every state is risky, so the learner loop becomes DAgger (beta = 0)."""
 
+    flag_reasons = ("always",)
+
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> AskAlways:
         """Only checks the inputs; there is nothing to learn."""
         X, _ = check_training_data(X, U, policy)

@@ -25,6 +25,9 @@ class QuerySelector(BaseEstimator):
 
     uses_kernel_engine: bool = False
 
+    #: Why a state can be flagged; :meth:`explain` returns one mask per name.
+    flag_reasons: tuple[str, ...] = ("risky",)
+
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> QuerySelector:
         """Learn which states are risky from D = (X, U) and the policy fitted on it."""
         raise NotImplementedError
@@ -32,6 +35,19 @@ class QuerySelector(BaseEstimator):
     def is_risky(self, X: np.ndarray) -> np.ndarray:
         """Boolean array (n,): True where the supervisor should be asked."""
         raise NotImplementedError
+
+    def explain(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        """Why each state of ``X`` is flagged: one boolean mask (n,) per ``flag_reasons``.
+
+        The masks are mutually exclusive and their union is ``is_risky(X)``, so a run can
+        report what share of the queries each reason caused (a user sees *why* it asked).
+        A selector with a single reason returns ``is_risky`` under that name.
+        """
+        return {self.flag_reasons[0]: np.asarray(self.is_risky(X), dtype=bool)}
+
+    def diagnostics(self) -> dict[str, float]:
+        """Numbers the last fit chose (e.g. SHIV's eps and |D_r|); empty if there are none."""
+        return {}
 
     def _check_fitted(self, attribute: str) -> None:
         if not hasattr(self, attribute):

@@ -41,6 +41,8 @@ class QueryByCommittee(QuerySelector):
     state; a Generator is advanced by each fit.
     """
 
+    flag_reasons = ("disagree",)
+
     def __init__(self, n_members: int = 3, subsample: float = 0.8, random_state=None) -> None:
         self.n_members = n_members
         self.subsample = subsample

@@ -27,6 +27,8 @@ class Confidence(QuerySelector):
     The fitted policy is kept and used at scoring time.
     """
 
+    flag_reasons = ("low_margin",)
+
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> Confidence:
         """Compute the threshold from the misclassified training states."""
         X, U = check_training_data(X, U, policy)

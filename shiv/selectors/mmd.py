@@ -22,6 +22,8 @@ class MMD(KernelSelector):
     risky. The policy and the controls are ignored.
     """
 
+    flag_reasons = ("novel",)
+
     def __init__(
         self, sigma: float, quantile: float = 0.1, engine: KernelEngine | None = None
     ) -> None:

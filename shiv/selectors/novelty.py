@@ -17,6 +17,8 @@ class NoveltyOCSVM(KernelSelector):
     misclassified regions (and with g_s fitted on all of D), the "One-Class SVM" of Fig. 6.
     """
 
+    flag_reasons = ("novel",)
+
     def __init__(self, sigma: float, nu: float = 0.1, engine: KernelEngine | None = None) -> None:
         self.sigma = sigma
         self.nu = nu

@@ -12,15 +12,67 @@ from shiv.selectors._kernel_selector import KernelSelector
 from shiv.selectors.base import check_fraction, check_positive, check_training_data
 from shiv.selectors.losses import surrogate_loss
 
+#: How the carve-out set D_r is chosen: Eq. 4 as the paper writes it, or as the authors'
+#: grasping code (B) effectively ran it.
+CARVE_OUTS = ("eq4", "last_state")
+
+EPS_RULES = "null (the paper's rule), 'median', 'quantile:<p>' with p in [0, 1], or a number >= 0"
+
+
+def parse_eps(eps: object) -> tuple[str, float | None]:
+    """``eps`` as (rule, parameter): ``("paper", None)``, ``("median", None)``,
+    ``("quantile", p)`` or ``("fixed", value)``; ValueError naming what is allowed."""
+    if eps is None:
+        return "paper", None
+    if isinstance(eps, str):
+        text = eps.strip().lower()
+        if text == "median":
+            return "median", None
+        if text.startswith("quantile:"):
+            try:
+                p = float(text.split(":", 1)[1])
+            except ValueError:
+                p = float("nan")
+            if np.isfinite(p) and 0.0 <= p <= 1.0:
+                return "quantile", p
+        raise ValueError(f"eps={eps!r} is not allowed: {EPS_RULES}")
+    if (
+        isinstance(eps, bool)
+        or not isinstance(eps, numbers.Real)
+        or not np.isfinite(eps)
+        or eps < 0
+    ):
+        raise ValueError(f"eps={eps!r} is not allowed: {EPS_RULES}")
+    return "fixed", float(eps)
+
+
+def allowable_loss(eps: object, loss: np.ndarray, classifier: bool) -> float:
+    """Eq. 4's eps for training losses ``loss`` under rule ``eps`` (see :func:`parse_eps`).
+
+    The paper's rule (``None``): 0 for a classifier's 0-1 loss, the median training L2
+    error for a regressor (Sec. VI-A.2). ``median`` and ``quantile:p`` take that statistic
+    of ``loss`` for either kind of policy; a number is used as it is (the authors' grasping
+    code (A) used a fixed 0.45).
+    """
+    rule, value = parse_eps(eps)
+    if rule == "fixed":
+        return float(value)
+    if rule == "quantile":
+        return float(np.quantile(loss, value))
+    if rule == "paper" and classifier:
+        return 0.0
+    return float(np.median(loss))
+
 
 class SHIV(KernelSelector):
     """Risky unless inside the safe states' level set and outside the misclassified ones'.
 
     Eq. 4 labels each training state y_i = +1 if the policy's surrogate loss there is
     <= eps, else -1: 0-1 loss with eps = 0 for a classifier policy, the L2 error
-    ||pi(x_i) - u_i|| with eps = its median over D for a regressor (``eps=None``; pass a
-    number to override, for either kind). A one-class SVM g_s is fitted on D_s = {y = +1}
-    with (nu, sigma) and g_r on D_r = {y = -1} with (nu_r, sigma_r). Eq. 5: x is safe iff
+    ||pi(x_i) - u_i|| with eps = its median over D for a regressor (``eps=None``; see
+    :func:`allowable_loss` for ``"median"``, ``"quantile:p"`` and fixed values). A one-class
+    SVM g_s is fitted on D_s = {y = +1} with (nu, sigma) and g_r on D_r = {y = -1} with
+    (nu_r, sigma_r). Eq. 5: x is safe iff
     g_s(x) = 1 (strictly inside) and g_r(x) = -1 (strictly outside); risky otherwise.
     "Strictly" is up to the solver's accuracy (:class:`shiv.kernels.LevelSet`).
 
@@ -44,11 +96,18 @@ class SHIV(KernelSelector):
         Kernel bandwidths of g_s and g_r on standardised features (Table I varies sigma).
     nu, nu_r : float in (0, 1]
         One-class SVM nu of g_s (0.1) and g_r (1e-3).
-    eps : float >= 0 or None
+    eps : None, "median", "quantile:<p>" or float >= 0
         Allowable surrogate loss of Eq. 4 (None: 0 / median L2 error, see above).
+    carve_out : "eq4" or "last_state"
+        ``eq4`` (default): D_r holds every state with y_i = -1, as the paper defines it.
+        ``last_state``: what the authors' grasping code (B) effectively ran: it computes
+        eps but marks states through a stale loop index, so only the last state of D can
+        enter D_r (when its loss exceeds eps) and every other state counts as safe.
     engine : KernelEngine or None
         Shared distance cache of the run; None creates a private one.
     """
+
+    flag_reasons = ("outside_g_s", "inside_g_r", "both")
 
     def __init__(
         self,
@@ -56,7 +115,8 @@ class SHIV(KernelSelector):
         sigma_r: float,
         nu: float = 0.1,
         nu_r: float = 1e-3,
-        eps: float | None = None,
+        eps: float | str | None = None,
+        carve_out: str = "eq4",
         engine: KernelEngine | None = None,
     ) -> None:
         self.sigma = sigma
@@ -64,6 +124,7 @@ class SHIV(KernelSelector):
         self.nu = nu
         self.nu_r = nu_r
         self.eps = eps
+        self.carve_out = carve_out
         self.engine = engine
 
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> SHIV:
@@ -72,22 +133,16 @@ class SHIV(KernelSelector):
         sigma_r = check_positive("sigma_r", self.sigma_r)
         nu = check_fraction("nu", self.nu)
         nu_r = check_fraction("nu_r", self.nu_r)
-        if self.eps is not None and (
-            isinstance(self.eps, bool)
-            or not isinstance(self.eps, numbers.Real)
-            or not np.isfinite(self.eps)
-            or self.eps < 0
-        ):
-            raise ValueError(f"eps must be None or a finite number >= 0, got {self.eps!r}")
+        parse_eps(self.eps)
+        if self.carve_out not in CARVE_OUTS:
+            raise ValueError(f"carve_out={self.carve_out!r} is not allowed: one of {CARVE_OUTS}")
         X, U = check_training_data(X, U, policy)
         loss = surrogate_loss(policy, X, U)
-        if self.eps is not None:
-            self.eps_ = float(self.eps)
-        elif is_classifier(policy):
-            self.eps_ = 0.0
-        else:
-            self.eps_ = float(np.median(loss))
-        self.labels_ = np.where(loss <= self.eps_, 1, -1).astype(np.int8)
+        self.eps_ = allowable_loss(self.eps, loss, is_classifier(policy))
+        misclassified = loss > self.eps_
+        if self.carve_out == "last_state":
+            misclassified[:-1] = False
+        self.labels_ = np.where(misclassified, -1, 1).astype(np.int8)
         engine = self._fit_engine(X)
         safe_rows = np.flatnonzero(self.labels_ == 1)
         risky_rows = np.flatnonzero(self.labels_ == -1)
@@ -112,3 +167,19 @@ class SHIV(KernelSelector):
         """Eq. 5: risky unless g_s(x) = 1 and g_r(x) = -1."""
         g_s, g_r = self.level_sets(X)
         return ~((g_s == 1) & (g_r == -1))
+
+    def explain(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        """Which half of Eq. 5 flagged each state: novel only, carved out only, or both."""
+        g_s, g_r = self.level_sets(X)
+        outside, inside = g_s != 1, g_r != -1
+        return {
+            "outside_g_s": outside & ~inside,
+            "inside_g_r": inside & ~outside,
+            "both": outside & inside,
+        }
+
+    def diagnostics(self) -> dict[str, float]:
+        """eps and the size of D_r (absolute and as a share of D) of the last fit."""
+        self._check_fitted("labels_")
+        d_r = int((self.labels_ == -1).sum())
+        return {"eps": self.eps_, "d_r_size": d_r, "d_r_fraction": d_r / self.labels_.size}

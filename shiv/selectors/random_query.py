@@ -1,0 +1,96 @@
+"""The random control: ask about states drawn at random, as often as another selector asks.
+
+A query selector has shown something only if it beats asking the supervisor about as many
+states picked at random (SPEC "Fidelity discipline"); the paper never ran this control.
+"""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Sequence
+
+import numpy as np
+from sklearn.base import BaseEstimator
+
+from shiv.selectors.base import QuerySelector, check_fraction, check_states, check_training_data
+
+
+class RandomQuery(QuerySelector):
+    """Flags a uniformly random subset of each roll-out, of a fixed share or fixed sizes.
+
+    Parameters
+    ----------
+    rate : float in (0, 1] or None
+        Share of the scored states to flag (rounded to the nearest count).
+    counts : sequence of int >= 0 or None
+        Number of states to flag at each online iteration k = 0, 1, ... (e.g. the queries a
+        SHIV run made at each of its iterations: the matched control). Beyond the end of the
+        list the last count is used; a count above the roll-out's length flags every state.
+        Exactly one of ``rate`` and ``counts`` must be given.
+    random_state : int or None
+        Seeds the draws; iteration k draws from ``default_rng([random_state, k])``, so
+        scoring the same roll-out twice flags the same states.
+
+    The k-th call of ``fit`` within a run prepares iteration k (the learner fits the
+    selector once per labelled iteration); a fit on fewer states than the previous one
+    starts a new run at k = 0.
+    """
+
+    flag_reasons = ("random",)
+
+    def __init__(
+        self,
+        rate: float | None = None,
+        counts: Sequence[int] | None = None,
+        random_state: int | None = None,
+    ) -> None:
+        self.rate = rate
+        self.counts = counts
+        self.random_state = random_state
+
+    def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> RandomQuery:
+        """Check the parameters and D; advance to the next iteration's draw."""
+        self._check_params()
+        X, _ = check_training_data(X, U, policy)
+        previous = getattr(self, "n_train_", None)
+        restart = previous is None or X.shape[0] < previous
+        self.iteration_ = 0 if restart else self.iteration_ + 1
+        self.n_train_ = X.shape[0]
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def n_to_flag(self, n_states: int) -> int:
+        """How many of ``n_states`` scored states this iteration flags."""
+        self._check_fitted("iteration_")
+        if self.counts is not None:
+            counts = list(self.counts)
+            wanted = counts[min(self.iteration_, len(counts) - 1)]
+        else:
+            wanted = int(round(float(self.rate) * n_states))
+        return min(int(wanted), n_states)
+
+    def is_risky(self, X: np.ndarray) -> np.ndarray:
+        """A random subset of ``n_to_flag(len(X))`` states, the same for the same iteration."""
+        self._check_fitted("iteration_")
+        X = check_states(X, "X", self.n_features_in_)
+        n = X.shape[0]
+        seed = 0 if self.random_state is None else int(self.random_state)
+        rng = np.random.default_rng([seed, self.iteration_])
+        risky = np.zeros(n, dtype=bool)
+        risky[rng.choice(n, size=self.n_to_flag(n), replace=False)] = True
+        return risky
+
+    def _check_params(self) -> None:
+        if (self.rate is None) == (self.counts is None):
+            raise ValueError(
+                "RandomQuery needs exactly one of rate (a share of states) and counts "
+                f"(states per iteration); got rate={self.rate!r}, counts={self.counts!r}"
+            )
+        if self.rate is not None:
+            check_fraction("rate", self.rate)
+            return
+        counts = list(self.counts)
+        if not counts or any(
+            isinstance(c, bool) or not isinstance(c, numbers.Integral) or c < 0 for c in counts
+        ):
+            raise ValueError(f"counts must be a non-empty list of integers >= 0, got {counts!r}")
