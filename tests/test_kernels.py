@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from sklearn.base import BaseEstimator
+from sklearn.preprocessing import StandardScaler
 from sklearn.svm import OneClassSVM
 
 from shiv.kernels import (
@@ -37,8 +39,8 @@ def small() -> np.ndarray:
     return X
 
 
-def test_standardisation_fixed_at_first_fit_and_constant_dims_scale_one(small):
-    engine = KernelEngine().fit(small[:60])
+def test_frozen_standardisation_fixed_at_first_fit_and_constant_dims_scale_one(small):
+    engine = KernelEngine(standardise="frozen").fit(small[:60])
     mean, scale = fit_standardisation(small[:60])
     assert scale[4] == 1.0
     engine.fit(small)
@@ -59,10 +61,10 @@ def test_distances_match_brute_force(small):
     )
 
 
-def test_incremental_growth_equals_from_scratch(small):
-    grown = KernelEngine().fit(small[:40])
+def test_frozen_incremental_growth_equals_from_scratch(small):
+    grown = KernelEngine(standardise="frozen").fit(small[:40])
     grown.fit(small[:75]).fit(small[:75]).fit(small)
-    one_step = KernelEngine().fit(small[:40]).fit(small)
+    one_step = KernelEngine(standardise="frozen").fit(small[:40]).fit(small)
     Z = grown.transform(small)
     np.testing.assert_allclose(grown.sqdist_, brute_sqdist(Z, Z), atol=1e-9)
     np.testing.assert_allclose(grown.sqdist_, one_step.sqdist_, atol=1e-9)
@@ -70,8 +72,8 @@ def test_incremental_growth_equals_from_scratch(small):
     assert grown.generation_ == 1
 
 
-def test_appended_scored_rows_reuse_query_distances(small):
-    engine = KernelEngine().fit(small[:80])
+def test_frozen_appended_scored_rows_reuse_query_distances(small):
+    engine = KernelEngine(standardise="frozen").fit(small[:80])
     rollout = small[80:] + 0.01
     engine.query_sqdist(rollout.astype(np.float32))
     risky = rollout.astype(np.float32)[::3].astype(np.float64)
@@ -84,8 +86,8 @@ def test_appended_scored_rows_reuse_query_distances(small):
     np.testing.assert_allclose(engine.sqdist_, brute_sqdist(Z, Z), atol=1e-9)
 
 
-def test_query_cache_hits_and_extends_after_growth(small):
-    engine = KernelEngine().fit(small[:50])
+def test_frozen_query_cache_hits_and_extends_after_growth(small):
+    engine = KernelEngine(standardise="frozen").fit(small[:50])
     Q = small[100:] * 1.1
     first = engine.query_sqdist(Q).copy()
     again = engine.query_sqdist(Q)
@@ -110,8 +112,8 @@ def test_query_cache_is_bounded(small):
     )
 
 
-def test_prefix_fit_computes_nothing(small):
-    engine = KernelEngine().fit(small)
+def test_frozen_prefix_fit_computes_nothing(small):
+    engine = KernelEngine(standardise="frozen").fit(small)
     engine.fit(small[:30])
     assert engine.n_rows == 120
     assert engine.stats_["train_rows_computed"] == 120
@@ -212,8 +214,9 @@ def test_solver_tol_is_sklearn_default_when_nu_n_at_least_one():
     assert solver_tol(1e-3, 1) == pytest.approx(1e-6)
 
 
-def test_scored_rows_appended_after_other_growth_are_recomputed_correctly(small):
-    engine = KernelEngine().fit(small[:50])
+@pytest.mark.parametrize("mode", ["frozen", "refit"])
+def test_scored_rows_appended_after_other_growth_are_recomputed_correctly(small, mode):
+    engine = KernelEngine(standardise=mode).fit(small[:50])
     Q = small[100:110] * 0.9
     engine.query_sqdist(Q)
     engine.fit(small[:90])
@@ -235,8 +238,9 @@ def test_min_scale_floors_the_standardisation():
     np.testing.assert_allclose(floored, [0.5, scale[1], 1.0])
 
 
+@pytest.mark.parametrize("mode", ["frozen", "refit"])
 @pytest.mark.parametrize("min_scale", [0.0, 0.5])
-def test_feature_weights_give_the_distances_of_the_repeated_features(min_scale):
+def test_feature_weights_give_the_distances_of_the_repeated_features(min_scale, mode):
     """Columns stored once times sqrt(count) (compact HOG) standardise like the full vector."""
     rng = np.random.default_rng(3)
     distinct = hog_like(2, 150, 40)
@@ -244,9 +248,10 @@ def test_feature_weights_give_the_distances_of_the_repeated_features(min_scale):
     full = np.repeat(distinct, counts, axis=1)
     compact = distinct * np.sqrt(counts)
     train, queries = slice(0, 100), slice(100, 150)
-    reference = KernelEngine(min_scale=min_scale).fit(full[train])
-    weighted = KernelEngine(min_scale=min_scale, feature_weights=counts).fit(compact[train])
-    unweighted = KernelEngine(min_scale=min_scale).fit(compact[train])
+    kw = dict(min_scale=min_scale, standardise=mode)
+    reference = KernelEngine(**kw).fit(full[:60]).fit(full[train])
+    weighted = KernelEngine(**kw, feature_weights=counts).fit(compact[:60]).fit(compact[train])
+    unweighted = KernelEngine(**kw).fit(compact[:60]).fit(compact[train])
     np.testing.assert_allclose(weighted.sqdist_, reference.sqdist_, rtol=1e-10, atol=1e-9)
     np.testing.assert_allclose(
         weighted.query_sqdist(compact[queries]),
@@ -257,3 +262,176 @@ def test_feature_weights_give_the_distances_of_the_repeated_features(min_scale):
     assert not np.allclose(unweighted.sqdist_, reference.sqdist_)
     with pytest.raises(ValueError, match="feature_weights"):
         KernelEngine(feature_weights=counts[:5]).fit(compact[train])
+
+
+def scaler_reference(D: np.ndarray, floor: float) -> tuple[np.ndarray, np.ndarray]:
+    """``StandardScaler`` on D with the scale floored the engine's way: max(scale_, floor)."""
+    scaler = StandardScaler().fit(D)
+    return scaler.mean_, np.maximum(scaler.scale_, floor)
+
+
+def near_constant_d0(seed: int, n: int, d: int) -> np.ndarray:
+    """HOG-like rows whose first block of columns barely moves in the first 60 rows (D0)."""
+    X = hog_like(seed, n, d)
+    rng = np.random.default_rng(seed + 100)
+    X[:60, 20:26] = 3.0 + 1e-3 * rng.normal(size=(60, 6))
+    X[60:, 20:26] = 3.0 + rng.normal(size=(n - 60, 6))
+    return X
+
+
+class _Fitted(BaseEstimator):
+    """A fitted do-nothing policy: the novelty selector ignores it."""
+
+    def fit(self, X, y):
+        self.fitted_ = True
+        return self
+
+    def predict(self, X):
+        return np.zeros(len(X))
+
+
+@pytest.mark.parametrize("floor", [0.0, 0.5])
+def test_refit_ocsvm_equals_sklearn_on_standard_scaler_of_the_current_D(floor):
+    """Over a growing D, decisions equal OneClassSVM(rbf) on StandardScaler(D) (floored)."""
+    from shiv.selectors import NoveltyOCSVM
+
+    X = near_constant_d0(4, 400, 300)
+    queries = 1.1 * X[300:]
+    engine = KernelEngine(min_scale=floor)
+    novelty = NoveltyOCSVM(sigma=1.0, engine=engine)
+    sigma = None
+    for n in (60, 120, 200, 300):
+        D = X[:n]
+        engine.fit(D)
+        mean, scale = scaler_reference(D, floor)
+        np.testing.assert_allclose(engine.scale_, scale, rtol=1e-12)
+        Z, Zq = (D - mean) / scale, (queries - mean) / scale
+        if sigma is None:
+            sigma = float(np.sqrt(np.median(brute_sqdist(Z, Z)) / 2))
+        level_set = fit_level_set(engine, np.arange(n), sigma, nu=0.1)
+        rbf = OneClassSVM(kernel="rbf", gamma=1 / (2 * sigma**2), nu=0.1).fit(Z)
+        for sqdist, rows in ((engine.sqdist_, Z), (engine.query_sqdist(queries), Zq)):
+            np.testing.assert_allclose(
+                level_set.decision(sqdist), rbf.decision_function(rows), atol=1e-9
+            )
+        novelty.set_params(sigma=sigma).fit(D, np.zeros(n), _Fitted().fit(D, None))
+        np.testing.assert_array_equal(
+            novelty.is_risky(queries), rbf.decision_function(Zq) <= level_set.tol
+        )
+    assert engine.stats_["rescales"] == 3
+    assert engine.generation_ == 4
+
+
+def test_refit_changes_the_scale_where_frozen_keeps_d0s(small):
+    frozen = KernelEngine(standardise="frozen").fit(small[:30])
+    refit = KernelEngine().fit(small[:30])
+    np.testing.assert_array_equal(frozen.scale_, refit.scale_)
+    frozen.fit(small)
+    refit.fit(small)
+    np.testing.assert_array_equal(frozen.scale_, fit_standardisation(small[:30])[1])
+    np.testing.assert_array_equal(refit.scale_, fit_standardisation(small)[1])
+    assert frozen.generation_ == 1 and refit.generation_ == 2
+    Z = refit.transform(small)
+    np.testing.assert_allclose(refit.sqdist_, brute_sqdist(Z, Z), atol=1e-9)
+
+
+def test_refit_growth_does_not_warn_and_refuses_stale_selectors(small):
+    import warnings
+
+    from shiv.selectors import NoveltyOCSVM
+
+    engine = KernelEngine()
+    novelty = NoveltyOCSVM(sigma=1.0, engine=engine).fit(
+        small[:50], np.zeros(50), _Fitted().fit(small[:50], None)
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", KernelEngineReset)
+        engine.fit(small[:90])
+    with pytest.raises(RuntimeError, match="refit"):
+        novelty.is_risky(small[:3])
+    novelty.fit(small[:90], np.zeros(90), _Fitted().fit(small[:90], None))
+    assert novelty.is_risky(small[:3]).shape == (3,)
+
+
+def test_refit_never_serves_query_distances_of_an_old_scale(small):
+    engine = KernelEngine().fit(small[:50])
+    Q = small[100:] * 1.1
+    engine.query_sqdist(Q)
+    old_scale = engine.scale_.copy()
+    engine.fit(small[:90])
+    assert not np.array_equal(engine.scale_, old_scale)
+    again = engine.query_sqdist(Q)
+    expected = brute_sqdist(engine.transform(Q), engine.transform(small[:90]))
+    np.testing.assert_allclose(again, expected, atol=1e-9)
+    assert engine.stats_["query_rows_reused"] == 0
+    assert engine.stats_["query_rows_computed"] == 2 * len(Q)
+    # scored states appended to D: their cached distances are stale, so recomputed
+    grown = np.vstack([small[:90], Q[::2]])
+    engine.fit(grown)
+    assert engine.stats_["train_rows_reused"] == 0
+    Z = engine.transform(grown)
+    np.testing.assert_allclose(engine.sqdist_, brute_sqdist(Z, Z), atol=1e-9)
+    np.testing.assert_allclose(
+        engine.query_sqdist(Q), brute_sqdist(engine.transform(Q), Z), atol=1e-9
+    )
+
+
+def test_refit_on_an_unchanged_D_computes_nothing(small):
+    Q = small[:10] + 0.3
+    engine = KernelEngine().fit(small)
+    engine.query_sqdist(Q)
+    before, generation = dict(engine.stats_), engine.generation_
+    engine.fit(small.copy()).fit(np.asfortranarray(small))
+    assert engine.stats_ == before and engine.generation_ == generation
+    engine.query_sqdist(Q)
+    assert engine.stats_["query_rows_reused"] == len(Q)
+
+
+def test_refit_with_a_binding_floor_grows_incrementally(small):
+    """A floor above every std keeps the scale bitwise: growth computes only the new rows."""
+    engine = KernelEngine(min_scale=100.0).fit(small[:40])
+    Q = small[60:80] + 0.01
+    engine.query_sqdist(Q)
+    grown = np.vstack([small[:90], Q])
+    engine.fit(grown)
+    assert engine.generation_ == 1 and engine.stats_["rescales"] == 0
+    assert engine.stats_["train_rows_computed"] == 90
+    assert engine.stats_["train_rows_reused"] == len(Q)
+    np.testing.assert_array_equal(engine.scale_, np.full(6, 100.0))
+    Z = engine.transform(grown)
+    np.testing.assert_allclose(engine.sqdist_, brute_sqdist(Z, Z), atol=1e-9)
+
+
+def test_refit_prefix_fit_restandardises_on_the_prefix(small):
+    engine = KernelEngine().fit(small)
+    engine.fit(small[:30])
+    assert engine.n_rows == 30 and engine.generation_ == 2
+    np.testing.assert_array_equal(engine.scale_, fit_standardisation(small[:30])[1])
+    Z = engine.transform(small[:30])
+    np.testing.assert_allclose(engine.sqdist_, brute_sqdist(Z, Z), atol=1e-9)
+    capacity = engine.capacity
+    engine.fit(small)
+    assert engine.capacity == capacity  # buffers rewritten in place
+
+
+@pytest.mark.parametrize("mode", ["frozen", "refit"])
+def test_float32_follows_the_scale_of_each_mode(small, mode):
+    engine32 = KernelEngine(dtype="float32", standardise=mode).fit(small[:40]).fit(small)
+    engine64 = KernelEngine(standardise=mode).fit(small[:40]).fit(small)
+    assert engine32.sqdist_.dtype == np.float32
+    np.testing.assert_allclose(engine32.sqdist_, engine64.sqdist_, rtol=1e-4, atol=1e-3)
+    assert engine32.nbytes == engine32.transform(small).nbytes + 120 * 4 + 120 * 120 * 4
+
+
+def test_standardise_and_floor_validation(small):
+    with pytest.raises(ValueError, match="standardise"):
+        KernelEngine(standardise="once").fit(small)
+    with pytest.raises(ValueError, match="min_scale"):
+        KernelEngine(min_scale=-1.0).fit(small)
+    with pytest.raises(ValueError, match="min_scale"):
+        KernelEngine(min_scale=np.ones(3)).fit(small)
+    floors = np.array([0.0, 0.0, 0.5, 0.0, 2.0, 0.0])
+    _, scale = fit_standardisation(small, min_scale=floors)
+    expected = np.maximum(np.where(np.arange(6) == 4, 1.0, small.std(axis=0)), floors)
+    np.testing.assert_allclose(scale, expected)
+    assert scale[4] == 2.0  # constant column: max(1, floor)

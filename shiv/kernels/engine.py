@@ -25,6 +25,7 @@ _ALLOWED_DTYPES = (np.dtype(np.float64), np.dtype(np.float32))
 _PREFIX_CHECK_CHUNK = 512
 _MIN_HEADROOM = 4096
 _GROWTH = 1.5
+_STANDARDISE_MODES = ("refit", "frozen")
 
 
 class KernelEngineReset(UserWarning):
@@ -82,6 +83,21 @@ def _self_sqdist(A: np.ndarray, sq_a: np.ndarray) -> np.ndarray:
     return D
 
 
+def _self_sqdist_into(out: np.ndarray, A: np.ndarray, sq_a: np.ndarray) -> None:
+    """:func:`_self_sqdist` written into ``out`` (n, n), e.g. a block of a larger buffer.
+
+    Same values (-2 a_i.a_j + (sq_i + sq_j), exactly symmetric, zero diagonal) without the two
+    n x n temporaries: at n = 5,500 that is 0.5 GB less touched per recompute.
+    """
+    np.matmul(A, A.T, out=out)
+    out *= -2.0
+    for start in range(0, out.shape[0], _PREFIX_CHECK_CHUNK):
+        stop = min(start + _PREFIX_CHECK_CHUNK, out.shape[0])
+        out[start:stop] += np.add.outer(sq_a[start:stop], sq_a)
+    np.maximum(out, 0.0, out=out)
+    np.fill_diagonal(out, 0.0)
+
+
 def rbf_from_sqdist(sqdist: np.ndarray, sigma: float) -> np.ndarray:
     """The paper's kernel exp(-||x - x'||^2 / (2 sigma^2)) as a new float64 array."""
     K = np.array(sqdist, dtype=np.float64, copy=True)
@@ -95,6 +111,12 @@ class KernelEngine:
 
     Parameters
     ----------
+    standardise : "refit" (default) or "frozen"
+        When the per-dimension standardisation (mean, scale) is estimated. ``refit``: from
+        the data of every ``fit(X)``, i.e. on the current D, as the authors' code does (it
+        refits ``StandardScaler`` each time it trains; SPEC "What the authors' code says").
+        ``frozen``: once, on the first data set (D0), kept while D grows (this project's
+        earlier behaviour, kept as an ablation). See "Standardisation" below.
     dtype : "float64" (default) or "float32"
         Storage and arithmetic precision of the standardised rows and of all distances.
         float32 halves memory and roughly doubles BLAS speed; see the tests for how often
@@ -105,9 +127,10 @@ class KernelEngine:
         re-scoring the same batch (e.g. several selectors on one roll-out, Fig. 6) and
         appending scored states to D (the learner's aggregation step) reuse them.
         0 disables the cache.
-    min_scale : float, default 0
-        Floor of every dimension's standardisation scale (in feature units); see
-        :func:`shiv.kernels.fit_standardisation`.
+    min_scale : float or array of shape (d,), default 0
+        Floor of every dimension's standardisation scale, in feature units (per dimension
+        if an array); see :func:`shiv.kernels.fit_standardisation` and the domain configs
+        (``domain.kernel.min_scale``) for the per-domain values and their reasons.
     feature_weights : array of shape (d,) or None, default None
         How many represented features each column stands for (an environment's
         ``feature_weights``, e.g. the driving domain's compact HOG, which stores repeated
@@ -117,17 +140,39 @@ class KernelEngine:
     Behaviour
     ---------
     ``fit(X)``: if the first rows of ``X`` are exactly the rows held (compared after
-    standardisation), only the new rows are computed, and rows that were scored with
-    :meth:`query_sqdist` before reuse their cached distances; if ``X`` is a prefix of what is
-    held nothing is computed (selectors use the leading block). Anything else means a new
-    data set: the engine starts over, warns with :class:`KernelEngineReset` (unless it was
-    empty) and increments ``generation_`` so selectors fitted earlier refuse to score with
-    a stale cache.
+    standardisation with the held mean and scale), ``X`` continues the data the engine
+    holds; anything else means a new data set: the engine starts over, warns with
+    :class:`KernelEngineReset` (unless it was empty) and increments ``generation_`` so
+    selectors fitted earlier refuse to score with a stale cache. When ``X`` continues the
+    held data:
 
-    Standardisation: per-dimension mean and scale come from the first data set the engine
-    is fitted on (D0) and stay fixed as D grows. Re-estimating them each iteration would
-    change every cached distance; with D0 drawn from the same task the difference is a mild
-    rescaling of the bandwidth. Zero-variance dimensions get scale 1.
+    * ``X`` equal to the held rows: nothing is computed (either mode).
+    * ``frozen``: new rows are appended, computing only their distances (rows scored with
+      :meth:`query_sqdist` before reuse their cached distances); a prefix of the held rows
+      (selectors using the leading block) computes nothing.
+    * ``refit``: the scale is estimated on ``X``. Squared distances between standardised rows
+      depend on the scale only (the RBF kernel is translation invariant), so if it is
+      bitwise the held one the frozen path above runs (the held centre is kept). Otherwise
+      every row of ``X`` is standardised anew and the whole distance matrix recomputed (on
+      the driving compact HOG, d = 2,025, n = 5,500: 0.7-2 s on this shared 2-core machine,
+      ``benchmarks/bench_refit.py``); the engine then holds exactly ``X`` (a prefix fit
+      drops the later rows), the query cache is emptied (its distances were computed under
+      the old scale and are never served again) and ``generation_`` is incremented, so
+      selectors fitted before the new scale refuse to score (the learner always refits its
+      selector after the engine). This is the normal path on a grown D and does not warn.
+
+    Standardisation
+    ---------------
+    The authors' code standardises with ``StandardScaler`` fitted on the current D every
+    time it trains, and ``refit`` reproduces that: a one-class SVM here equals
+    ``OneClassSVM(kernel="rbf")`` on ``StandardScaler().fit_transform(D)`` (with the floor
+    below applied the same way), which the tests check over a growing D. Freezing the
+    statistics of D0 differs most where it matters: when D0 is one demonstration (grasping),
+    features the demonstration barely moved (the target's pose) get scales of a few
+    thousandths and every later state lies tens of standardised units from D0 against
+    sigma = 6, however much D has grown since. Zero-variance dimensions get scale 1, as in
+    ``StandardScaler``; ``min_scale`` floors the rest (even with refit, iteration 0
+    standardises on D0 alone).
 
     Memory (what is held; ``nbytes`` reports it): the standardised rows (n x d), their
     squared norms (n), the squared-distance matrix (n x n) and the query cache
@@ -135,20 +180,24 @@ class KernelEngine:
     Paper-scale driving, float64, n = 5,500: rows 89 MB on the compact HOG the environment
     observes (d = 2,025; 1.20 GB on the full 27,225-value descriptor), distances 242 MB,
     cache at most 180 MB (float32: half); a whole paper-scale driving run peaks at about
-    0.7 GB resident (BENCHMARKS.md). The buffers are allocated with headroom (first fit:
-    max(2 n0, n0 + 4096) rows, then x1.5 when full) so that growing D copies rarely;
-    the unused part is reserved address space that is never written, hence not resident.
-    Transient peaks: a reallocation briefly holds old and new buffers; fitting a one-class
-    SVM on m rows builds an m x m float64 Gram matrix (the solver's input).
+    0.7 GB resident (BENCHMARKS.md). The raw rows are not kept: a refit restandardises the
+    ``X`` it is given. The buffers are allocated with headroom (first fit: max(2 n0,
+    n0 + 4096) rows, then x1.5 when full) so that growing D copies rarely, and a refit
+    rewrites them in place; the unused part is reserved address space that is never
+    written, hence not resident. Transient peaks: a reallocation briefly holds old and new
+    buffers; appending m rows holds an m x n block; fitting a one-class SVM on m rows builds
+    an m x m float64 Gram matrix (the solver's input).
     """
 
     def __init__(
         self,
         dtype: str = "float64",
         query_cache_rows: int = 4096,
-        min_scale: float = 0.0,
+        min_scale: float | np.ndarray = 0.0,
         feature_weights: np.ndarray | None = None,
+        standardise: str = "refit",
     ) -> None:
+        self.standardise = standardise
         self.dtype = dtype
         self.query_cache_rows = query_cache_rows
         self.min_scale = min_scale
@@ -158,8 +207,8 @@ class KernelEngine:
 
     def __repr__(self) -> str:
         return (
-            f"KernelEngine(dtype={self.dtype!r}, query_cache_rows={self.query_cache_rows}, "
-            f"min_scale={self.min_scale}) "
+            f"KernelEngine(standardise={self.standardise!r}, dtype={self.dtype!r}, "
+            f"query_cache_rows={self.query_cache_rows}, min_scale={self.min_scale}) "
             f"holding {self.n_rows} rows"
         )
 
@@ -175,13 +224,13 @@ class KernelEngine:
 
     @property
     def mean_(self) -> np.ndarray:
-        """Per-dimension mean used for standardisation (fixed at the first fit)."""
+        """Per-dimension centre of the held rows (distances do not depend on it)."""
         self._require_fitted()
         return self._mean
 
     @property
     def scale_(self) -> np.ndarray:
-        """Per-dimension scale used for standardisation (fixed at the first fit)."""
+        """Per-dimension scale of the held rows (``refit``: of the last fit that changed it)."""
         self._require_fitted()
         return self._scale
 
@@ -205,7 +254,7 @@ class KernelEngine:
         return self._Z.nbytes + self._sq.nbytes + self._D2.nbytes + cached
 
     def transform(self, X: np.ndarray) -> np.ndarray:
-        """Standardise ``X`` with the engine's fixed mean and scale, in the engine dtype."""
+        """Standardise ``X`` with the engine's current mean and scale, in the engine dtype."""
         self._require_fitted()
         X = self._check_rows(X, "X")
         return standardise(X, self._mean, self._scale, self._np_dtype)
@@ -220,6 +269,11 @@ class KernelEngine:
         if X.shape[1] != self._Z.shape[1] or not self._holds_prefix(X):
             self._start_over(X, warn=True)
             return self
+        if self.standardise == "refit" and X.shape[0] != self.n_rows:
+            mean, scale = fit_standardisation(X, self.min_scale, self.feature_weights)
+            if not np.array_equal(scale, self._scale):
+                self._restandardise(X, mean, scale)
+                return self
         if X.shape[0] > self.n_rows:
             self._append(X[self.n_rows :])
         return self
@@ -260,6 +314,10 @@ class KernelEngine:
             ) from err
         if dtype not in _ALLOWED_DTYPES:
             raise ValueError(f"dtype={self.dtype!r} is not allowed; use 'float64' or 'float32'")
+        if not isinstance(self.standardise, str) or self.standardise not in _STANDARDISE_MODES:
+            raise ValueError(
+                f"standardise={self.standardise!r} is not allowed; use 'refit' or 'frozen'"
+            )
         cache_rows = self.query_cache_rows
         if (
             isinstance(cache_rows, bool)
@@ -295,6 +353,7 @@ class KernelEngine:
             "train_rows_reused": 0,
             "query_rows_computed": 0,
             "query_rows_reused": 0,
+            "rescales": 0,
         }
 
     def _start_over(self, X: np.ndarray, warn: bool) -> None:
@@ -307,10 +366,28 @@ class KernelEngine:
                 stacklevel=3,
             )
         self._clear()
+        mean, scale = fit_standardisation(X, self.min_scale, self.feature_weights)
+        self._restandardise(X, mean, scale)
+
+    def _restandardise(self, X: np.ndarray, mean: np.ndarray, scale: np.ndarray) -> None:
+        """Hold exactly ``X`` standardised with (mean, scale); every distance is recomputed.
+
+        The buffers are reused when they are large enough. Cached query distances were
+        computed under the previous scale: they are dropped, and ``generation_`` moves on so
+        that selectors fitted before refuse to score.
+        """
+        had_rows = self._n > 0
         self.generation_ += 1
-        self._mean, self._scale = fit_standardisation(X, self.min_scale, self.feature_weights)
-        n = X.shape[0]
-        self._reserve(max(2 * n, n + _MIN_HEADROOM), X.shape[1])
+        self._cache.clear()
+        self._row_index.clear()
+        self._mean, self._scale = mean, scale
+        n, d = X.shape
+        self._n = 0
+        if self._Zbuf is None or n > self.capacity or self._Zbuf.shape[1] != d:
+            self._Zbuf = None
+            self._sqbuf = np.empty(0)
+            self._D2buf = np.empty((0, 0))
+            self._reserve(max(2 * n, n + _MIN_HEADROOM), d)
         for start in range(0, n, _PREFIX_CHECK_CHUNK):
             stop = min(start + _PREFIX_CHECK_CHUNK, n)
             self._Zbuf[start:stop] = standardise(
@@ -319,8 +396,10 @@ class KernelEngine:
         self._n = n
         Z = self._Z
         self._sqbuf[:n] = _squared_norms(Z)
-        self._D2buf[:n, :n] = _self_sqdist(Z, self._sq)
+        _self_sqdist_into(self._D2buf[:n, :n], Z, self._sq)
         self.stats_["train_rows_computed"] += n
+        if had_rows:
+            self.stats_["rescales"] += 1
 
     def _reserve(self, capacity: int, d: int) -> None:
         """Make room for ``capacity`` rows, keeping the held ones.

@@ -14,16 +14,24 @@ _RELATIVE_CONSTANT_TOL = 10.0 * np.finfo(np.float64).eps
 
 
 def fit_standardisation(
-    X: np.ndarray, min_scale: float = 0.0, feature_weights: np.ndarray | None = None
+    X: np.ndarray,
+    min_scale: float | np.ndarray = 0.0,
+    feature_weights: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Mean and scale per column of ``X`` (n, d); constant columns get scale 1.
 
     A column counts as constant when its standard deviation is below 10 machine epsilons
     relative to its magnitude (the rule scikit-learn's ``StandardScaler`` uses), so that a
-    column that is constant up to rounding is not inflated to unit variance. ``min_scale``
-    floors every scale: a dimension that barely varies in D0 (an object that was never
-    pushed in a single demonstration) then does not turn every later episode into an
-    outlier.
+    column that is constant up to rounding is not inflated to unit variance. Without a floor
+    this is ``StandardScaler().fit(X)``'s ``mean_`` and ``scale_``.
+
+    ``min_scale`` (>= 0, a number or one per column, in feature units) floors every scale,
+    constant columns' included: scale = max(std or 1, min_scale). The floor is the smallest
+    spread a feature is credited with, so a dimension that barely varies in D (the target's
+    pose in a single grasping demonstration: D0 std 0.001-0.12 position units on
+    development trials 5000-5003, while every episode draws the target anew with std 0.75
+    units) does not make every later state an outlier. Each domain sets it in its units
+    from a fact about its features (``conf/domain/*.yaml``, ``kernel.min_scale``).
 
     ``feature_weights`` (d,) says how many features of the represented state each column
     stands for, when repeated features are stored once times sqrt(count) (the driving
@@ -42,10 +50,16 @@ def fit_standardisation(
                 f"shape {root.shape}"
             )
         X = X / root
+    floor = np.asarray(min_scale, dtype=np.float64)
+    if floor.shape not in ((), (X.shape[1],)) or not np.all(np.isfinite(floor) & (floor >= 0)):
+        raise ValueError(
+            f"min_scale must be a finite number >= 0 or {X.shape[1]} of them, one per column; "
+            f"got {min_scale!r}"
+        )
     mean = X.mean(axis=0)
     std = X.std(axis=0)
     constant = std <= _RELATIVE_CONSTANT_TOL * np.maximum(np.abs(mean), 1.0)
-    scale = np.maximum(np.where(constant, 1.0, std), float(min_scale))
+    scale = np.maximum(np.where(constant, 1.0, std), floor)
     if root is not None:
         mean = mean * root
     return mean, scale
