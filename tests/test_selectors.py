@@ -355,9 +355,9 @@ def test_selector_refuses_stale_shared_engine():
         shiv.is_risky(X[:3])
 
 
-def test_learner_style_growth_is_incremental():
+def test_learner_style_growth_is_incremental_with_a_frozen_scale():
     X, U, policy, novel, beside = fig2_toy(3)
-    engine = KernelEngine()
+    engine = KernelEngine(standardise="frozen")
     shiv = SHIV(1.0, 0.5, engine=engine).fit(X, U, policy)
     rollout = np.vstack([novel, beside])
     risky = shiv.is_risky(rollout)
@@ -367,6 +367,19 @@ def test_learner_style_growth_is_incremental():
     shiv.fit(X1, U1, policy1)
     assert engine.stats_["train_rows_reused"] == risky.sum()
     assert engine.stats_["train_rows_computed"] == len(X)
-    fresh = SHIV(1.0, 0.5).fit(X, U, policy)
+    fresh = SHIV(1.0, 0.5, engine=KernelEngine(standardise="frozen")).fit(X, U, policy)
     fresh.fit(X1, U1, policy1)
     np.testing.assert_array_equal(shiv.is_risky(rollout), fresh.is_risky(rollout))
+
+
+def test_refitted_scale_gives_the_decisions_of_a_selector_fitted_on_the_grown_d_alone():
+    X, U, policy, novel, beside = fig2_toy(3)
+    shiv = SHIV(1.0, 0.5).fit(X, U, policy)
+    rollout = np.vstack([novel, beside])
+    risky = shiv.is_risky(rollout)
+    X1 = np.vstack([X, rollout[risky]])
+    U1 = np.r_[U, (rollout[risky][:, 0] > 0).astype(int)]
+    policy1 = LinearSVC().fit(X1, U1)
+    shiv.fit(X1, U1, policy1)
+    alone = SHIV(1.0, 0.5).fit(X1, U1, policy1)
+    np.testing.assert_array_equal(shiv.is_risky(rollout), alone.is_risky(rollout))

@@ -29,6 +29,12 @@ domain:
   sigma: 6.0
   sigma_r: 5.0
   eps: median                     # the paper's text: the median training L2 error
+  kernel:
+    # Standardisation before every kernel is refitted on the current D (the authors' code);
+    # scales are floored at 0.75 in feature units: the target's between-episode spread
+    # (target_std 0.03 x table width 100 / position_unit 4), which one demonstration
+    # cannot show.
+    min_scale: 0.75
   quick:
     iterations: 2
     horizon: 200

@@ -29,6 +29,10 @@ domain:
   sigma: 2.0
   sigma_r: 1.0
   eps: median                     # the paper's text: the median training L2 error
+  kernel:
+    # Standardisation before every kernel is refitted on the current D (the authors' code);
+    # scales are floored at 0.005 in feature units: the per-step rotational process noise (noise_rotation): a state cannot be located finer than that.
+    min_scale: 0.005
   quick:
     iterations: 3
     horizon: 40
