@@ -35,7 +35,12 @@ from shiv.run import (
     make_selector,
     parameter_columns,
 )
-from shiv.run_identity import config_fingerprint, finished_results, mark_reused
+from shiv.run_identity import (
+    config_fingerprint,
+    finished_results,
+    mark_reused,
+    write_manifest,
+)
 from shiv.seeding import derive_seed
 from shiv.selectors.losses import surrogate_loss
 from shiv.supervisor import Supervisor, stack_controls
@@ -102,4 +107,5 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
     env.close()
     results = pd.DataFrame(rows)
     write_csv_atomic(results, out / RESULTS_FILE)
+    write_manifest(out, fingerprint, len(results), "single_rollout")
     return results

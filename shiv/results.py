@@ -1,34 +1,42 @@
-"""Writing a run's results: a tidy CSV written atomically and a PNG drawn from that CSV."""
+"""Writing a run's results: a tidy CSV written atomically and a PNG drawn from that CSV.
+
+Every file goes through a uniquely named temporary file in the target directory and a
+rename, so a crash, a kill or a full disk leaves either the previous file or none (never a
+truncated one) and no temporary file behind; the result gets ordinary permissions (0666
+less the umask), so others on a shared file system can read it.
+"""
 
 from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import IO
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+import pandas as pd
+from matplotlib.figure import Figure
 
 RESULTS_FILE = "results.csv"
 
 
-def write_csv_atomic(frame: pd.DataFrame, path: Path) -> Path:
-    """Write ``frame`` to ``path`` through a temporary file and a rename.
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
-    A crash or a kill mid-write leaves either the previous file or none, never a truncated
-    CSV that a later aggregation would read as finished.
-    """
+
+def write_atomic(path: Path, write: Callable[[IO], None], binary: bool = False) -> Path:
+    """Call ``write(handle)`` on a temporary file beside ``path``, then rename it to ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", newline="") as handle:
-            frame.to_csv(handle, index=False)
-            handle.flush()
-            os.fsync(handle.fileno())
+        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -36,21 +44,36 @@ def write_csv_atomic(frame: pd.DataFrame, path: Path) -> Path:
     return path
 
 
-def save_figure_atomic(fig: plt.Figure, path: Path) -> Path:
-    """Save a matplotlib figure as PNG through a temporary file and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
+def write_csv_atomic(frame: pd.DataFrame, path: Path) -> Path:
+    """Write ``frame`` to ``path`` atomically (see the module docstring)."""
+    return write_atomic(path, lambda handle: frame.to_csv(handle, index=False))
+
+
+def write_text_atomic(text: str, path: Path) -> Path:
+    """Write ``text`` to ``path`` atomically."""
+    return write_atomic(path, lambda handle: handle.write(text))
+
+
+def save_figure_atomic(fig: Figure, path: Path) -> Path:
+    """Save a matplotlib figure as PNG atomically, then release it."""
+    try:
+        return write_atomic(
+            path,
+            lambda handle: fig.savefig(handle, format="png", dpi=120, bbox_inches="tight"),
+            binary=True,
+        )
+    finally:
+        if getattr(fig.canvas, "manager", None) is not None:  # made through pyplot
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
 
 
 def plot_run(csv_path: Path, png_path: Path) -> Path:
     """Cost of each iteration's policy against the states labelled so far, from the CSV."""
     frame = pd.read_csv(csv_path)
-    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    fig = Figure(figsize=(5.5, 3.8))
+    ax = fig.subplots()
     ax.plot(frame["states_labeled"], frame["cost"], marker="o", label=str(frame["method"].iloc[0]))
     ax.axhline(frame["supervisor_cost"].iloc[0], color="k", ls="--", lw=1, label="supervisor")
     ax.set_xlabel("states labelled (online queries)")

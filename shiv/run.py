@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +23,12 @@ from shiv.domains.base import ShivEnv
 from shiv.learner import OnlineLearner
 from shiv.results import RESULTS_FILE, plot_run, write_csv_atomic
 from shiv.rollout import rollout
-from shiv.run_identity import config_fingerprint, finished_results, mark_reused
+from shiv.run_identity import (
+    config_fingerprint,
+    finished_results,
+    mark_reused,
+    write_manifest,
+)
 from shiv.seeding import derive_seed
 from shiv.supervisor import stack_controls
 
@@ -132,6 +138,9 @@ def parameter_columns(cfg: DictConfig) -> dict[str, Any]:
     return flat
 
 
+#: The picture of cost against labels each run draws from its own results.csv.
+RUN_PICTURE = "cost_vs_labels.png"
+
 #: Diagnostic columns every results.csv has (NaN where the selector does not define them).
 DIAGNOSTIC_COLUMNS = ("eps", "d_r_size", "d_r_fraction")
 
@@ -183,6 +192,8 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
     if cfg.resume and (done := finished_results(out, fingerprint)) is not None:
         log.info("%s already holds a finished run of this config; not recomputed", out)
         mark_reused(out, fingerprint)
+        if cfg.pictures and not (out / RUN_PICTURE).is_file():
+            draw_best_effort(out, lambda: plot_run(out / RESULTS_FILE, out / RUN_PICTURE))
         return done
     out.mkdir(parents=True, exist_ok=True)
     seed = int(cfg.seed)
@@ -238,9 +249,24 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
         for h in history
     ]
     results = pd.DataFrame(rows)
-    if cfg.pictures:
-        env.save_rollout_pictures(history[-1].trajectory.snapshots, out)
-    env.close()
     csv_path = write_csv_atomic(results, out / RESULTS_FILE)
-    plot_run(csv_path, out / "cost_vs_labels.png")
+    if cfg.pictures:
+        draw_best_effort(
+            out,
+            lambda: env.save_rollout_pictures(history[-1].trajectory.snapshots, out),
+            lambda: plot_run(csv_path, out / RUN_PICTURE),
+        )
+    env.close()
+    ended_by = "iterations" if len(history) == int(cfg.iterations) + 1 else "stop_cost"
+    write_manifest(out, fingerprint, len(results), ended_by)
     return results
+
+
+def draw_best_effort(out: Path, *draws: Callable[[], object]) -> None:
+    """Draw a run's pictures; a failure (disk full, a directory in the way) is one log line,
+    never the loss of the results already written."""
+    for draw in draws:
+        try:
+            draw()
+        except Exception as err:  # noqa: BLE001 - pictures are optional, results are not
+            log.warning("%s: a picture could not be written (%s: %s)", out, type(err).__name__, err)

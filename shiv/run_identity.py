@@ -3,15 +3,19 @@
 The fingerprint hashes every resolved config value that can change a result (bookkeeping
 such as the output directory or the progress bar excluded) together with the source of the
 ``shiv`` package, so a code change re-runs too. ``results.csv`` carries it in a
-``config_hash`` column and is written atomically as a run's last step, so a results file
-whose hash matches is a finished run of exactly this config and code; a half-finished run
-has no results file, and a changed parameter has another hash.
+``config_hash`` column. A run is *finished* only when its manifest (``manifest.json``,
+written atomically as the run's very last step, after the results and the pictures) names
+the same config hash, the row count and the SHA-256 of the ``results.csv`` beside it, and
+why the run ended (``iterations``, ``stop_cost`` or ``single_rollout``). A results file
+without a manifest, or one whose bytes, rows or hash differ from it (truncated, edited,
+corrupted), is not trusted: the run is recomputed and one log line says why.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import logging
 from functools import cache
 from pathlib import Path
 
@@ -19,7 +23,14 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 import shiv
-from shiv.results import RESULTS_FILE
+from shiv.results import RESULTS_FILE, write_text_atomic
+
+log = logging.getLogger(__name__)
+
+MANIFEST_FILE = "manifest.json"
+#: Why a run ended: all its iterations, the stop rule (cost <= stop_cost), or Fig. 6's
+#: single roll-out.
+ENDINGS = ("iterations", "stop_cost", "single_rollout")
 
 #: Touched in a run directory each time a later invocation reuses its finished results, so
 #: that a progress display can count reused runs without reading the launchers' state
@@ -49,18 +60,71 @@ def config_fingerprint(cfg: DictConfig) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def finished_results(out_dir: str | Path, fingerprint: str) -> pd.DataFrame | None:
-    """The results already in ``out_dir`` if they are a finished run of ``fingerprint``."""
-    path = Path(out_dir) / RESULTS_FILE
-    if not path.is_file():
-        return None
+def file_digest(path: Path) -> str:
+    """SHA-256 of a file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def write_manifest(out_dir: str | Path, fingerprint: str, rows: int, ended_by: str) -> Path:
+    """Declare the run in ``out_dir`` finished: call it after everything else is written."""
+    if ended_by not in ENDINGS:
+        raise ValueError(f"ended_by={ended_by!r} is not one of {ENDINGS}")
+    out = Path(out_dir)
+    manifest = {
+        "config_hash": fingerprint,
+        "results": RESULTS_FILE,
+        "rows": int(rows),
+        "sha256": file_digest(out / RESULTS_FILE),
+        "ended_by": ended_by,
+    }
+    return write_text_atomic(json.dumps(manifest, indent=1) + "\n", out / MANIFEST_FILE)
+
+
+def read_manifest(out_dir: str | Path) -> dict | None:
+    """The manifest of ``out_dir`` if it is readable JSON with the expected keys, else None."""
     try:
-        frame = pd.read_csv(path)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, OSError):
+        manifest = json.loads((Path(out_dir) / MANIFEST_FILE).read_text())
+    except (OSError, ValueError):
         return None
-    if "config_hash" not in frame or frame.empty:
-        return None
-    return frame if (frame["config_hash"].astype(str) == fingerprint).all() else None
+    keys = {"config_hash", "rows", "sha256", "ended_by"}
+    return manifest if isinstance(manifest, dict) and keys <= set(manifest) else None
+
+
+def why_unfinished(out_dir: str | Path, fingerprint: str | None = None) -> str | None:
+    """None if ``out_dir`` holds a finished, intact run (of ``fingerprint`` if given), else
+    the reason it does not, in a few words."""
+    out = Path(out_dir)
+    path = out / RESULTS_FILE
+    if not path.is_file():
+        return f"no {RESULTS_FILE}"
+    manifest = read_manifest(out)
+    if manifest is None:
+        return f"no readable {MANIFEST_FILE} (the run did not finish)"
+    if fingerprint is not None and manifest["config_hash"] != fingerprint:
+        return "another config or code version"
+    if file_digest(path) != manifest["sha256"]:
+        return f"{RESULTS_FILE} differs from the one the manifest recorded (truncated or changed)"
+    return None
+
+
+def finished_results(out_dir: str | Path, fingerprint: str) -> pd.DataFrame | None:
+    """The results already in ``out_dir`` if they are a finished, intact run of
+    ``fingerprint``; otherwise None, after logging why a results file there is not reused."""
+    out = Path(out_dir)
+    reason = why_unfinished(out, fingerprint)
+    if reason is None:
+        try:
+            frame = pd.read_csv(out / RESULTS_FILE)
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError):
+            reason = f"{RESULTS_FILE} is unreadable"
+        else:
+            rows = read_manifest(out)["rows"]
+            if len(frame) == rows and "config_hash" in frame:
+                return frame
+            reason = f"{RESULTS_FILE} has {len(frame)} rows, the manifest {rows}"
+    if (out / RESULTS_FILE).exists():
+        log.info("%s: recomputing the run: %s", out, reason)
+    return None
 
 
 def mark_reused(out_dir: str | Path, fingerprint: str) -> None:
