@@ -27,6 +27,7 @@ from shiv.run_identity import (
     config_fingerprint,
     finished_results,
     mark_reused,
+    why_unfinished,
     write_manifest,
 )
 from shiv.seeding import derive_seed
@@ -171,10 +172,10 @@ def resolve_matched_counts(cfg: DictConfig) -> DictConfig:
     if not match_dir:
         return cfg
     path = Path(match_dir) / f"seed{int(cfg.seed)}" / RESULTS_FILE
-    if not path.is_file():
+    if (reason := why_unfinished(path.parent)) is not None:
         raise ConfigError(
             f"method.match_dir={match_dir!r} is not allowed: it must hold seed<seed>/"
-            f"{RESULTS_FILE} of a finished run to match, and {path} does not exist"
+            f"{RESULTS_FILE} of a finished run to match, and {path.parent} has {reason}"
         )
     cfg = cfg.copy()
     with open_dict(cfg):
