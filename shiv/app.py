@@ -5,9 +5,11 @@ from __future__ import annotations
 import shutil
 import sys
 import warnings
+from importlib import resources
 from pathlib import Path
 
 import hydra
+import yaml
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
@@ -47,8 +49,53 @@ def _hydra_main(cfg: DictConfig) -> float:
     return float(results["cost"].iloc[-1])
 
 
+#: The user-facing config groups and the options ``conf/config.yaml`` picks by default.
+GROUP_DEFAULTS = {
+    "domain": "needle",
+    "policy": "kernel_ridge",
+    "method": "shiv",
+    "scale": "paper",
+    "sweep": "none",
+}
+
+
+def broken_group_file(argv: list[str]) -> str | None:
+    """One line naming a chosen config-group file that is empty or not a YAML mapping.
+
+    Hydra reports such a file with a long traceback through its own internals; checking the
+    files the command line selects (or the defaults) first gives one line that names it.
+    """
+    chosen = {group: {option} for group, option in GROUP_DEFAULTS.items()}
+    for arg in argv:
+        key, sep, value = arg.lstrip("+").partition("=")
+        if sep and key in chosen:
+            chosen[key] = {v.strip() for v in value.split(",") if v.strip()}
+    conf = resources.files("shiv.conf")
+    for group, options in chosen.items():
+        for option in sorted(options):
+            path = conf.joinpath(group, f"{option}.yaml")
+            if not path.is_file():
+                continue  # Hydra names unknown options itself, with the list of choices
+            try:
+                content = yaml.safe_load(path.read_text())
+            except yaml.YAMLError as err:
+                where = getattr(err, "problem_mark", None)
+                line = f" (line {where.line + 1})" if where is not None else ""
+                problem = getattr(err, "problem", None) or "not valid YAML"
+                return f"config file {path} is not valid YAML{line}: {problem}"
+            if content is None and group == "sweep":
+                continue  # sweep=none: an option that adds nothing
+            if not isinstance(content, dict):
+                kind = "empty" if content is None else "not a mapping of keys to values"
+                return f"config file {path} ({group}={option}) is {kind}"
+    return None
+
+
 def main() -> None:
     """Console-script entry point."""
+    if (problem := broken_group_file(sys.argv[1:])) is not None:
+        print(f"shiv-run: {problem}", file=sys.stderr)
+        sys.exit(2)
     _hydra_main()
 
 

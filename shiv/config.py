@@ -10,11 +10,14 @@ done, so a bad value never leaves a half-written run behind.
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 import math
 from dataclasses import dataclass, field
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
+from hydra.utils import get_class
 from omegaconf import MISSING, SI, DictConfig, OmegaConf
 
 from shiv.selectors.shiv_selector import CARVE_OUTS, EPS_RULES, parse_eps
@@ -225,6 +228,43 @@ def _validate_sizes(prefix: str, sizes: Any) -> None:
         _require(isinstance(value, int) and value >= 1, f"{prefix}{key}", value, "an integer >= 1")
 
 
+def _schema_fields(schema: type) -> set[str]:
+    return {f.name for f in dataclasses.fields(schema)}
+
+
+def _check_known_keys(node: Any, allowed: set[str], prefix: str) -> None:
+    for key in node:
+        _require(
+            key in allowed,
+            f"{prefix}{key}",
+            node[key],
+            f"not a key of {prefix.rstrip('.')}; its keys are {sorted(allowed)}",
+        )
+
+
+def _constructor_keys(target: str) -> set[str] | None:
+    """The keyword parameters of the class ``target`` names (None: unknown or **kwargs)."""
+    try:
+        signature = inspect.signature(get_class(target).__init__)
+    except (ImportError, ValueError, TypeError, AttributeError):
+        return None
+    params = signature.parameters.values()
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        return None
+    return {p.name for p in params if p.name != "self"}
+
+
+def _check_finite(node: Any, prefix: str) -> None:
+    """Every number in ``node`` (a resolved container) is finite."""
+    items = node.items() if isinstance(node, dict) else enumerate(node)
+    for key, value in items:
+        name = f"{prefix}{key}" if isinstance(node, dict) else f"{prefix.rstrip('.')}[{key}]"
+        if isinstance(value, (dict, list)):
+            _check_finite(value, f"{name}.")
+        elif isinstance(value, float):
+            _require(math.isfinite(value), name, value, "a finite number")
+
+
 def validate(cfg: DictConfig) -> None:
     """Check value ranges the schemas' types cannot express; raise :class:`ConfigError`.
 
@@ -232,6 +272,29 @@ def validate(cfg: DictConfig) -> None:
     value the domain does not define.
     """
     _validate_sizes("", cfg)
+    for group in ("domain", "policy", "method", "scale"):
+        _check_finite(OmegaConf.to_container(cfg[group], resolve=True), f"{group}.")
+    _check_known_keys(cfg.domain, _schema_fields(DomainConfig), "domain.")
+    _check_known_keys(cfg.domain.kernel, _schema_fields(KernelConfig), "domain.kernel.")
+    if "_target_" in cfg.domain.env:
+        env_keys = _constructor_keys(cfg.domain.env._target_)
+        if env_keys is not None:
+            given = {k for k in cfg.domain.env if k != "_target_"}
+            _check_known_keys(
+                {k: cfg.domain.env[k] for k in given},
+                env_keys | given & {"trial_seed"},
+                "domain.env.",
+            )
+    if cfg.method.get("name") in METHOD_SCHEMAS:
+        _check_known_keys(cfg.method, _schema_fields(METHOD_SCHEMAS[cfg.method.name]), "method.")
+    _require(
+        isinstance(cfg.domain.supervisor_episodes, int) and cfg.domain.supervisor_episodes >= 1,
+        "domain.supervisor_episodes",
+        cfg.domain.supervisor_episodes,
+        "an integer >= 1 (C_sup is the mean over these roll-outs)",
+    )
+    for key in ("sigma", "sigma_r"):
+        _require(cfg.domain[key] > 0, f"domain.{key}", cfg.domain[key], "a bandwidth > 0")
     _require(cfg.experiment in EXPERIMENTS, "experiment", cfg.experiment, f"one of {EXPERIMENTS}")
     for name in cfg.query_selection.methods:
         _require(

@@ -59,6 +59,13 @@ def test_default_output_goes_under_outputs(shiv_run, tmp_path):
         (["domain=needle", "method=shiv", "iterations=0"], "iterations"),
         (["domain=needle", "method=shiv", "seed=abc"], "seed"),
         (["domain=needle", "method=confidence"], "classifier"),
+        (["domain=needle", "method=shiv", "method.sigma=inf"], "method.sigma=inf"),
+        (["domain=needle", "method=shiv", "method.sigma_r=inf"], "method.sigma_r=inf"),
+        (["domain=needle", "method=shiv", "method.eps=inf"], "method.eps=inf"),
+        (["domain=needle", "domain.supervisor_episodes=0"], "domain.supervisor_episodes"),
+        (["domain=needle", "method=shiv", "+method.foo=1"], "method.foo"),
+        (["domain=driving", "+domain.env.colour=2"], "domain.env.colour"),
+        (["domain=needle", "method=random"], "method.rate"),
     ],
 )
 def test_bad_input_fails_with_a_short_message_and_no_results(shiv_run, tmp_path, args, expected):
@@ -70,6 +77,21 @@ def test_bad_input_fails_with_a_short_message_and_no_results(shiv_run, tmp_path,
     assert len(message.splitlines()) <= 25
     assert results_files(tmp_path) == []
     assert not list(tmp_path.rglob(".hydra")), "a run directory was left behind"
+
+
+@pytest.mark.parametrize(("text", "expected"), [("", "is empty"), ("a: [\n b: :\n", "line 2")])
+def test_a_broken_config_file_is_named_in_one_line(shiv_run, text, expected):
+    from importlib import resources
+
+    path = Path(str(resources.files("shiv.conf").joinpath("method", "zz_broken.yaml")))
+    path.write_text(text)
+    try:
+        proc = shiv_run("method=zz_broken", "scale=quick")
+    finally:
+        path.unlink()
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0
+    assert "zz_broken.yaml" in proc.stderr and expected in proc.stderr
 
 
 def test_same_seed_gives_identical_results(shiv_run, tmp_path):
