@@ -20,3 +20,34 @@ hydra:
     subdir: ${hydra.job.num}
   job:
     chdir: false
+  help:
+    app_name: shiv-run
+    template: |-
+      shiv-run: online learning from demonstration with DAgger and SHIV (Laskey et al.,
+      ICRA 2016). One run fits a policy on the demonstrations D0, then for each iteration
+      rolls it out, asks the supervisor about the states the query selector calls risky,
+      and refits; it writes results.csv (one row per iteration) and pictures to its run
+      directory. Defaults are the paper's settings; the README says where and why we depart.
+
+      Usage: shiv-run [group=option ...] [key=value ...]      one run
+             shiv-run -m key=a,b seed='range(0,5)' ...        a sweep (multirun)
+
+      == Config groups ==
+      domain   driving | grasping | needle (default)     the task and its paper parameters
+      method   shiv (default) | dagger | random | novelty | mmd | confidence | qbc
+               (random: the control; give method.rate, method.counts or method.match_dir)
+      policy   kernel_ridge | linear_svm | gram_linear_svm   (each domain picks its own)
+      scale    paper (default) | quick                  quick: seconds, for smoke tests
+      sweep    none | fig3_driving | fig4_grasping | fig5_needle | fig6_query_selection |
+               table1_sigma_sensitivity                 a paper artifact, with -m
+      hydra/launcher   basic | joblib | ray | submitit_local | submitit_slurm   (with -m)
+
+      Examples:
+        shiv-run domain=driving method=shiv
+        shiv-run domain=grasping method=dagger scale=quick seed=3
+        shiv-run domain=needle method.eps=quantile:0.9
+        shiv-run -m sweep=fig5_needle hydra/launcher=joblib
+
+      The composed config (override any key, e.g. method.sigma=4):
+
+      $CONFIG

@@ -8,6 +8,7 @@ policy trained on D0 alone; the roll-out of the last iteration is evaluated, not
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -23,6 +24,8 @@ from shiv.rollout import Trajectory, policy_controller, rollout
 from shiv.seeding import derive_seed
 from shiv.selectors.losses import surrogate_loss
 from shiv.supervisor import Supervisor, stack_controls
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -164,6 +167,18 @@ class OnlineLearner:
                 )
             )
             bar.set_postfix(cost=f"{trajectory.cost:.3g}", labeled=labeled_before)
+            log.info(
+                "%s: iteration %d/%d: cost %.4g, %d states labelled so far, %s",
+                self.description,
+                k,
+                self.iterations,
+                trajectory.cost,
+                labeled_before,
+                f"asked about {picked.size} of {len(trajectory)} roll-out states"
+                if not done
+                else "evaluated only"
+                + (" (the stop rule: cost <= stop_cost)" if k < self.iterations else ""),
+            )
             bar.update()
             if done:
                 break

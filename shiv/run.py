@@ -215,7 +215,14 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
         description=f"{cfg.domain.name}/{cfg.method.name} seed {seed}",
     )
     history = learner.learn(X0, U0)
-    log.info("run finished in %.1f s", time.perf_counter() - started)
+    log.info("run finished in %.1f s; results in %s", time.perf_counter() - started, out.resolve())
+    if len(history) == 1 and cfg.domain.stop_cost is not None:
+        log.info(
+            "the policy trained on D0 already costs %.4g <= stop_cost %s: nothing to learn, "
+            "no iteration asked the supervisor",
+            history[0].cost,
+            cfg.domain.stop_cost,
+        )
 
     params = parameter_columns(cfg)
     rows = [

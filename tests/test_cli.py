@@ -125,3 +125,25 @@ def test_finished_run_is_not_recomputed_but_a_changed_one_is(shiv_run, tmp_path)
     changed = pd.read_csv(tmp_path / "r" / "results.csv")
     assert changed["config_hash"].iloc[0] != first["config_hash"].iloc[0]
     assert changed["method.sigma"].iloc[0] == 3.0
+
+
+def test_help_describes_the_app_and_lists_the_user_facing_groups(shiv_run):
+    proc = shiv_run("--help")
+    assert proc.returncode == 0
+    text = proc.stdout
+    assert text.startswith("shiv-run: online learning from demonstration")
+    assert "schema/" not in text
+    conf = Path(__file__).resolve().parents[1] / "conf"
+    for group in ("domain", "method", "policy", "scale", "sweep"):
+        line = " ".join(
+            part for part in text.split("== Config groups ==")[1].split("Examples:")[0].split("\n")
+        )
+        for option in sorted(p.stem for p in (conf / group).glob("*.yaml")):
+            assert option in line, f"--help does not list {group}={option}"
+
+
+def test_every_run_prints_its_directory(shiv_run, tmp_path):
+    proc = shiv_run("domain=needle", "scale=quick", "progress=false", "hydra.run.dir=r")
+    assert proc.returncode == 0
+    assert f"results in {tmp_path / 'r'}" in proc.stdout + proc.stderr
+    assert "iteration 1/3" in proc.stdout + proc.stderr
