@@ -13,12 +13,18 @@ from shiv.domains.base import ShivEnv
 
 @dataclass
 class Trajectory:
-    """The states a roll-out visited, as features and as restorable snapshots."""
+    """The states a roll-out visited, as features and as restorable snapshots.
+
+    ``snapshots[t]`` is the state before control t; ``final_snapshot`` the state after the
+    last control (where the cost is measured), so a picture can show where the roll-out
+    ended.
+    """
 
     features: np.ndarray
     snapshots: list[Any] = field(repr=False)
     controls: list[Any] = field(repr=False)
     cost: float
+    final_snapshot: Any = field(default=None, repr=False)
 
     def __len__(self) -> int:
         return len(self.snapshots)
@@ -40,7 +46,8 @@ def rollout(env: ShivEnv, act: Callable[[np.ndarray], Any], horizon: int, seed: 
         obs, _, terminated, truncated, _ = env.step(control)
         if terminated or truncated:
             break
-    return Trajectory(np.stack(features), snapshots, controls, float(env.episode_cost()))
+    cost = float(env.episode_cost())
+    return Trajectory(np.stack(features), snapshots, controls, cost, env.get_state())
 
 
 def policy_controller(policy: Any) -> Callable[[np.ndarray], Any]:

@@ -261,13 +261,18 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
     if cfg.pictures:
         draw_best_effort(
             out,
-            lambda: env.save_rollout_pictures(history[-1].trajectory.snapshots, out),
+            lambda: env.save_rollout_pictures(visited_states(history[-1].trajectory), out),
             lambda: plot_run(csv_path, out / RUN_PICTURE),
         )
     env.close()
     ended_by = "iterations" if len(history) == int(cfg.iterations) + 1 else "stop_cost"
     write_manifest(out, fingerprint, len(results), ended_by)
     return results
+
+
+def visited_states(trajectory: Any) -> list[Any]:
+    """Every state of a roll-out, the final one (after the last control) included."""
+    return [*trajectory.snapshots, trajectory.final_snapshot]
 
 
 def draw_best_effort(out: Path, *draws: Callable[[], object]) -> None:

@@ -173,3 +173,17 @@ def test_rollout_picture(tmp_path) -> None:
         env.step(env.expert_action())
     paths = env.save_rollout_pictures(states, tmp_path)
     assert len(paths) == 1 and paths[0].suffix == ".png" and paths[0].stat().st_size > 1000
+
+
+def test_the_picture_shows_where_the_cost_is_measured(tmp_path) -> None:
+    from shiv.rollout import rollout
+    from shiv.run import visited_states
+
+    env = NeedleEnv(trial_seed=3, horizon=30)
+    trajectory = rollout(env, lambda _obs: env.expert_action(), 30, seed=1)
+    states = visited_states(trajectory)
+    assert len(states) == len(trajectory) + 1
+    final_tip = np.asarray(states[-1]["pose"])[:3, 3]
+    assert np.linalg.norm(final_tip - env.goal_pose[:3, 3]) == pytest.approx(trajectory.cost)
+    (picture,) = env.save_rollout_pictures(states, tmp_path)
+    assert picture.is_file()

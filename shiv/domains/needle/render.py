@@ -13,13 +13,12 @@ def save_tip_path(path: np.ndarray, goal: np.ndarray, out_file: Path) -> Path:
     A 3-D view beside the x-y and x-z projections, so the approach to the goal is readable
     whatever the viewing angle.
     """
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from shiv.results import save_figure_atomic
 
     path = np.asarray(path, dtype=float).reshape(-1, 3)
-    fig = plt.figure(figsize=(12, 4))
+    fig = Figure(figsize=(12, 4))
     ax3 = fig.add_subplot(1, 3, 1, projection="3d")
     ax3.plot(*path.T, color="tab:blue", lw=1.5, label="tip path")
     ax3.scatter(*path[0], color="tab:green", s=40, label="start")
@@ -45,7 +44,4 @@ def save_tip_path(path: np.ndarray, goal: np.ndarray, out_file: Path) -> Path:
     dist = float(np.linalg.norm(path[-1] - goal))
     fig.suptitle(f"Needle tip path: {len(path)} poses, final distance to goal {dist:.3f} cm")
     fig.tight_layout()
-    out_file.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_file, dpi=100)
-    plt.close(fig)
-    return out_file
+    return save_figure_atomic(fig, out_file)
