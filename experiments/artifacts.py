@@ -20,13 +20,10 @@ ARTIFACTS: dict[str, Aggregator] = {
     "fig4_grasping": partial(
         make_learning_curve, artifact="fig4_grasping", title="Fig. 4: grasping in clutter"
     ),
-    # Matched performance 0.9 for the needle (issue 2): with default KernelRidge the
-    # policies plateau near 0.92 of the supervisor, so 0.95 is reached by neither method.
+    # Every learning curve's headline is the reduction at the highest normalised performance
+    # both mean curves reach, capped at 0.95 (issue 9); the paper's thresholds are extra rows.
     "fig5_needle": partial(
-        make_learning_curve,
-        artifact="fig5_needle",
-        title="Fig. 5: needle insertion",
-        headline=0.9,
+        make_learning_curve, artifact="fig5_needle", title="Fig. 5: needle insertion"
     ),
     "fig6_query_selection": make_query_selection,
     "table1_sigma_sensitivity": make_sigma_table,

@@ -1,8 +1,16 @@
-"""Fig. 3, 4 and 5: normalised performance against states labelled, DAgger vs SHIV.
+"""Fig. 3, 4 and 5: normalised performance against states labelled, DAgger vs SHIV, with the
+random control matched to SHIV's queries per iteration.
 
-``make_learning_curve`` turns a sweep's results into ``<artifact>.csv`` (the mean curves),
-``<artifact>_reduction.csv`` (query reduction at matched performance, with a bootstrap
-interval over seeds) and ``<artifact>.png``, which is drawn from the CSVs alone.
+``make_learning_curve`` turns a sweep's results into
+
+- ``<artifact>.csv``: the mean curves, one per method (``random`` when the control ran);
+- ``<artifact>_reduction.csv``: the headline reduction first (at the highest normalised
+  performance both mean curves reach, capped at 0.95, the level in ``threshold``), then the
+  paper's thresholds 0.95, 0.9 and 0.8, each with a bootstrap interval over seeds;
+- ``<artifact>_reduction_curve.{csv,png}``: the reduction against the threshold, with band;
+- ``<artifact>_random.csv``: SHIV minus the matched random control (normalised performance,
+  paired by seed, averaged over the online iterations), with its interval;
+- ``<artifact>.png``, drawn from the CSVs alone.
 """
 
 from __future__ import annotations
@@ -16,16 +24,21 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 from shiv.experiments.io import load_results  # noqa: E402
 from shiv.experiments.measures import (  # noqa: E402
-    bootstrap_reduction,
+    N_BOOT,
+    PAPER_THRESHOLDS,
+    THRESHOLD_GRID,
     learning_curves,
-    query_reduction,
+    random_control_difference,
+    reduction_table,
 )
 
 from shiv.results import save_figure_atomic, write_csv_atomic  # noqa: E402
 
-#: Thresholds at which the reduction is reported besides the artifact's headline one.
-THRESHOLDS = (0.95, 0.9, 0.8)
-COLOURS = {"dagger": "#1b9e9e", "shiv": "#e6750a"}
+#: The paper's thresholds, reported besides the headline level.
+THRESHOLDS = PAPER_THRESHOLDS
+COLOURS = {"dagger": "#1b9e9e", "shiv": "#e6750a", "random": "#7a7a7a"}
+LEGEND = {"random": "random, as many queries as SHIV"}
+METHOD_ORDER = ["dagger", "shiv", "random"]
 
 
 def plot_learning_curves(curves_csv: Path, reduction_csv: Path, png_path: Path, title: str) -> Path:
@@ -33,13 +46,18 @@ def plot_learning_curves(curves_csv: Path, reduction_csv: Path, png_path: Path, 
     curves = pd.read_csv(curves_csv)
     reduction = pd.read_csv(reduction_csv)
     fig, ax = plt.subplots(figsize=(6, 4))
-    for method, curve in curves.groupby("method"):
-        curve = curve.sort_values("iteration")
+    rank = {m: i for i, m in enumerate(METHOD_ORDER)}
+    for method in sorted(curves["method"].unique(), key=lambda m: (rank.get(m, 99), m)):
+        curve = curves[curves["method"] == method].sort_values("iteration")
         x = curve["states_labeled_mean"]
         y = curve["performance_mean"]
         se = curve["performance_se"]
         colour = COLOURS.get(str(method))
-        ax.plot(x, y, marker="o", ms=3, color=colour, label=f"{method} (n={curve['n_runs'].max()})")
+        ls = "--" if method == "random" else "-"
+        name = LEGEND.get(str(method), str(method))
+        ax.plot(
+            x, y, marker="o", ms=3, ls=ls, color=colour, label=f"{name} (n={curve['n_runs'].max()})"
+        )
         ax.fill_between(x, y - se, y + se, color=colour, alpha=0.2, lw=0)
     ax.axhline(1.0, color="k", ls="--", lw=1, label="supervisor")
     head = reduction.iloc[0]
@@ -48,12 +66,34 @@ def plot_learning_curves(curves_csv: Path, reduction_csv: Path, png_path: Path, 
             f"{title}\nSHIV needs {100 * head['reduction']:.0f} % fewer labels "
             f"to reach {head['threshold']:.2f}"
         )
+        ax.axhline(head["threshold"], color="0.5", ls=":", lw=1)
     else:
-        ax.set_title(f"{title}\n(a method never reaches {head['threshold']:.2f})")
+        ax.set_title(f"{title}\n(no level that both mean curves reach)")
     ax.set_xlabel("states labelled (online queries)")
     ax.set_ylabel("normalised performance")
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
+    ax.legend(loc="lower right", fontsize=8)
+    return save_figure_atomic(fig, png_path)
+
+
+def plot_reduction_curve(curve_csv: Path, reduction_csv: Path, png_path: Path, title: str) -> Path:
+    """SHIV's query reduction against the performance threshold, with its 95 % band."""
+    curve = pd.read_csv(curve_csv)
+    head = pd.read_csv(reduction_csv).iloc[0]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    x = curve["threshold"]
+    ax.plot(x, 100 * curve["reduction"], marker="o", ms=3, color=COLOURS["shiv"])
+    ax.fill_between(
+        x, 100 * curve["ci_low"], 100 * curve["ci_high"], color=COLOURS["shiv"], alpha=0.2, lw=0
+    )
+    ax.axhline(0, color="k", lw=1)
+    if pd.notna(head["threshold"]):
+        ax.axvline(head["threshold"], color="0.5", ls=":", lw=1, label="headline level")
+        ax.legend(loc="best", fontsize=8)
+    ax.set_xlabel("normalised performance threshold")
+    ax.set_ylabel("% fewer labels than DAgger")
+    ax.set_title(f"{title}\nquery reduction against the threshold (95 % band over seeds)")
+    ax.grid(alpha=0.3)
     return save_figure_atomic(fig, png_path)
 
 
@@ -62,24 +102,26 @@ def make_learning_curve(
     out_dir: str | Path,
     artifact: str,
     title: str,
-    headline: float = 0.95,
-    n_boot: int = 200,
+    n_boot: int = N_BOOT,
 ) -> pd.DataFrame:
-    """Aggregate a DAgger-vs-SHIV sweep into the artifact's CSVs and PNG; return reductions.
+    """Aggregate a DAgger-vs-SHIV(-vs-random) sweep into the artifact's CSVs and PNGs.
 
-    The reduction CSV lists the ``headline`` threshold first (SPEC: 0.95), then the others.
+    Returns the reduction table (headline first, then the paper's thresholds).
     """
     out = Path(out_dir)
     frame = load_results(results_root)
     curves = learning_curves(frame)
     curves_csv = write_csv_atomic(curves, out / f"{artifact}.csv")
-    rows = []
-    for threshold in (headline, *(t for t in THRESHOLDS if t != headline)):
-        row = query_reduction(curves, threshold)
-        row["ci_low"], row["ci_high"] = bootstrap_reduction(frame, threshold, n_boot=n_boot)
-        row["n_seeds"] = frame["seed"].nunique()
-        rows.append(row)
-    reduction = pd.DataFrame(rows)
+    reduction = reduction_table(frame, THRESHOLDS, n_boot=n_boot)
     reduction_csv = write_csv_atomic(reduction, out / f"{artifact}_reduction.csv")
+    curve = reduction_table(frame, THRESHOLD_GRID, n_boot=n_boot)
+    curve = curve[curve["kind"] == "threshold"].drop(columns="kind")
+    curve_csv = write_csv_atomic(curve, out / f"{artifact}_reduction_curve.csv")
+    random = pd.DataFrame([random_control_difference(frame, n_boot=n_boot)])
+    write_csv_atomic(random, out / f"{artifact}_random.csv")
     plot_learning_curves(curves_csv, reduction_csv, out / f"{artifact}.png", title)
+    plot_reduction_curve(curve_csv, reduction_csv, out / f"{artifact}_reduction_curve.png", title)
     return reduction
+
+
+__all__ = ["make_learning_curve", "plot_learning_curves", "plot_reduction_curve"]

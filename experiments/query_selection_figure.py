@@ -1,4 +1,13 @@
-"""Fig. 6: truly risky states each selector calls safe, and the share of states it flags."""
+"""Fig. 6: truly risky states each selector calls safe, and the share of states it flags.
+
+Beside each selector's miss rate stands the random control's expected miss rate at that
+selector's query rate: a random selector flagging a share q of the roll-out's states misses
+100 (1 - q) % of the risky ones in expectation. ``beats_random_*`` is the per-track
+(random's expected miss - the selector's miss), averaged over tracks, with a bootstrap
+interval over tracks; positive means the selector finds risky states better than chance.
+The ``flag_*`` columns split the query rate by what made the selector flag (percent of the
+roll-out's states, as ``query_rate``).
+"""
 
 from __future__ import annotations
 
@@ -11,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from shiv.experiments.io import load_results  # noqa: E402
+from shiv.experiments.measures import N_BOOT, bootstrap_mean  # noqa: E402
 from shiv.experiments.reference import paper_values  # noqa: E402
 
 from shiv.results import save_figure_atomic, write_csv_atomic  # noqa: E402
@@ -23,7 +33,31 @@ LABELS = {
     "qbc": "Query by committee",
     "novelty": "One-class SVM",
     "shiv": "SHIV",
+    "random": "Random",
 }
+#: What made a selector flag a state, as the runs' ``flag_*`` columns name it.
+FLAG_LABELS = {
+    "flag_outside_g_s": "outside g_s only",
+    "flag_inside_g_r": "inside g_r only",
+    "flag_both": "outside g_s and inside g_r",
+    "flag_novel": "novel",
+    "flag_low_margin": "low margin",
+    "flag_disagree": "committee disagrees",
+    "flag_always": "always",
+    "flag_random": "at random",
+}
+
+
+def flag_columns(frame: pd.DataFrame) -> list[str]:
+    """The ``flag_*`` columns of ``frame``, known ones in :data:`FLAG_LABELS`' order first."""
+    present = [c for c in frame.columns if c.startswith("flag_")]
+    known = [c for c in FLAG_LABELS if c in present]
+    return known + sorted(set(present) - set(known))
+
+
+def random_advantage(cell: pd.DataFrame) -> pd.Series:
+    """Per track: random's expected miss rate at this query rate minus the selector's (%)."""
+    return (100.0 - cell["query_rate"]) - cell["miss_rate"]
 
 
 def summarise(frame: pd.DataFrame) -> pd.DataFrame:
@@ -46,30 +80,82 @@ def summarise(frame: pd.DataFrame) -> pd.DataFrame:
                 "paper_miss_rate_se": paper["fig6_miss_rate_se_percent"].get(name, np.nan),
             }
         )
+        advantage = random_advantage(cell).dropna()
+        random_miss = (100.0 - cell["query_rate"]).loc[advantage.index]
+        low, high = bootstrap_mean(advantage, n_boot=N_BOOT)
+        rows[-1].update(
+            {
+                "random_miss_rate_mean": random_miss.mean() if len(random_miss) else np.nan,
+                "random_miss_rate_se": random_miss.std(ddof=1) / np.sqrt(len(random_miss))
+                if len(random_miss) > 1
+                else 0.0,
+                "beats_random_mean": advantage.mean() if len(advantage) else np.nan,
+                "beats_random_ci_low": low,
+                "beats_random_ci_high": high,
+            }
+        )
+        for column in flag_columns(frame):
+            rows[-1][f"{column}_mean"] = cell[column].mean()
     summary = pd.DataFrame(rows)
     rank = {name: i for i, name in enumerate(ORDER)}
-    return summary.sort_values("selector", key=lambda s: s.map(rank)).reset_index(drop=True)
+    return summary.sort_values("selector", key=lambda s: s.map(rank).fillna(len(rank))).reset_index(
+        drop=True
+    )
 
 
 def plot_query_selection(csv_path: Path, png_path: Path) -> Path:
-    """Two bar charts with standard errors, drawn from the summary CSV."""
+    """Miss rates (ours, random at the same query rate, paper) and the query rate split by
+    what made each selector flag, drawn from the summary CSV."""
     summary = pd.read_csv(csv_path)
     labels = [LABELS.get(s, s) for s in summary["selector"]]
     x = np.arange(len(summary))
-    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
-    left.bar(x - 0.2, summary["miss_rate_mean"], 0.4, yerr=summary["miss_rate_se"], label="ours")
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
+    width = 0.27
     left.bar(
-        x + 0.2,
+        x - width, summary["miss_rate_mean"], width, yerr=summary["miss_rate_se"], label="ours"
+    )
+    if "random_miss_rate_mean" in summary:
+        left.bar(
+            x,
+            summary["random_miss_rate_mean"],
+            width,
+            yerr=summary["random_miss_rate_se"],
+            color="white",
+            edgecolor="0.3",
+            hatch="//",
+            label="random at the same query rate",
+        )
+    left.bar(
+        x + width,
         summary["paper_miss_rate"],
-        0.4,
+        width,
         yerr=summary["paper_miss_rate_se"],
         color="0.7",
         label="paper",
     )
     left.set_ylabel("% of truly risky states called safe")
     left.set_title(f"Fig. 6: missed risky states ({int(summary['n_trials'].max())} tracks)")
-    left.legend()
-    right.bar(x, summary["query_rate_mean"], 0.5, yerr=summary["query_rate_se"], color="#e6750a")
+    left.legend(fontsize=8)
+    flags = [c for c in summary.columns if c.startswith("flag_") and c.endswith("_mean")]
+    flags = [c for c in flags if summary[c].notna().any()]
+    if flags:
+        bottom = np.zeros(len(summary))
+        colours = plt.get_cmap("tab10")
+        for i, column in enumerate(flags):
+            share = summary[column].fillna(0.0).to_numpy(float)
+            name = column.removesuffix("_mean")
+            right.bar(
+                x, share, 0.5, bottom=bottom, color=colours(i), label=FLAG_LABELS.get(name, name)
+            )
+            bottom += share
+        right.errorbar(
+            x, summary["query_rate_mean"], yerr=summary["query_rate_se"], fmt="none", ecolor="k"
+        )
+        right.legend(fontsize=7, title="flagged because", title_fontsize=7)
+    else:
+        right.bar(
+            x, summary["query_rate_mean"], 0.5, yerr=summary["query_rate_se"], color="#e6750a"
+        )
     right.set_ylabel("% of roll-out states flagged risky")
     right.set_title("query rate (flagging everything misses nothing)")
     for ax in (left, right):

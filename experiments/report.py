@@ -16,8 +16,11 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import pandas as pd
+from shiv.experiments.ablations import eps_sentence
+from shiv.experiments.ablations import to_markdown as ablation_markdown
 from shiv.experiments.io import load_results
-from shiv.experiments.measures import normalisation_constants
+from shiv.experiments.measures import LEVEL_CAP, normalisation_constants, verdict_against
+from shiv.experiments.query_selection_figure import LABELS as FIG6_LABELS
 
 TITLES = {
     "fig3_driving": "Fig. 3: driving (DAgger vs SHIV)",
@@ -78,6 +81,10 @@ def fmt(value: float, quantity: str) -> str:
     """A value as the report prints it: reductions in %, Fig. 6 rates in %, labels whole."""
     if not _finite(value):
         return "n/a"
+    if quantity.endswith("_shiv_minus_random"):
+        return f"{value:+.3f}"
+    if quantity.startswith("fig6_beats_random"):
+        return f"{value:+.1f} points"
     if quantity.endswith("query_reduction"):
         return f"{100 * value:.1f} %"
     if quantity.startswith("fig6_"):
@@ -104,6 +111,11 @@ def verdict(row: pd.Series) -> str:
     q = row["quantity"]
     if not _finite(ours):
         return "not measured"
+    if q.endswith("_shiv_minus_random"):
+        return verdict_against(low, high, "SHIV", "random")
+    if q.startswith("fig6_beats_random_"):
+        name = FIG6_LABELS.get(q.removeprefix("fig6_beats_random_"), "the selector")
+        return verdict_against(low, high, name, "random")
     if not _finite(paper):
         return "no paper value"
     if not (_finite(low) and _finite(high)):
@@ -163,37 +175,84 @@ def lower_threshold_sentence(reductions: pd.DataFrame, quantity: str) -> str:
     )
 
 
+def paper_thresholds_sentence(reductions: pd.DataFrame, quantity: str) -> str:
+    """The reduction at each of the paper's thresholds (extra rows of the reduction CSV)."""
+    rest = reductions[reductions["kind"] == "threshold"] if "kind" in reductions else None
+    if rest is None or rest.empty:
+        return ""
+    parts = []
+    for _, r in rest.iterrows():
+        if _finite(r["reduction"]):
+            interval = (
+                f" [{fmt(r['ci_low'], quantity)}, {fmt(r['ci_high'], quantity)}]"
+                if _finite(r["ci_low"])
+                else ""
+            )
+            parts.append(f"{r['threshold']:.2f}: {fmt(r['reduction'], quantity)}{interval}")
+        else:
+            parts.append(f"{r['threshold']:.2f}: not reached by both")
+    return " At the paper's thresholds, " + "; ".join(parts) + "."
+
+
 def reduction_sentence(row: pd.Series, reduction_csv: Path, results: pd.DataFrame | None) -> str:
-    """One sentence on the headline query reduction of a learning-curve figure."""
+    """Sentences on the headline query reduction of a learning-curve figure: the reduction at
+    the highest level both mean curves reach (capped at 0.95), then the paper's thresholds."""
     q = row["quantity"]
+    if not reduction_csv.is_file():
+        return "The sweep produced no results, so there is nothing to compare."
+    reductions = pd.read_csv(reduction_csv)
+    head = reductions.iloc[0]
+    extra = paper_thresholds_sentence(reductions, q)
     if not _finite(row["ours"]):
-        if not reduction_csv.is_file():
-            return "The sweep produced no results, so there is nothing to compare."
         if (why := undefined_performance(results)) is not None:
             return f"No reduction is measurable because {why} (paper: {fmt(row['paper'], q)})."
-        head = pd.read_csv(reduction_csv).iloc[0]
-        missing = [m for m in ("SHIV", "DAgger") if not _finite(head.get(f"labels_{m.lower()}"))]
-        who = (
-            "neither SHIV's nor DAgger's mean curve reaches"
-            if len(missing) == 2
-            else f"{missing[0] if missing else 'a method'}'s mean curve never reaches"
-        )
-        iterations = int(results["iteration"].max()) if results is not None else None
-        within = f" within {iterations} iterations" if iterations is not None else ""
+        if not _finite(head["threshold"]):
+            return (
+                "No reduction is measurable: a mean curve never rises above the D0 policy's "
+                f"performance (paper: {fmt(row['paper'], q)})." + extra
+            )
         return (
-            f"No reduction is measurable: {who} normalised performance "
-            f"{head['threshold']:.2f}{within} (paper: {fmt(row['paper'], q)})."
-            + lower_threshold_sentence(pd.read_csv(reduction_csv), q)
+            f"No reduction is measurable at normalised performance {head['threshold']:.2f}, "
+            f"the highest both mean curves reach (paper: {fmt(row['paper'], q)})." + extra
         )
-    threshold = float(pd.read_csv(reduction_csv)["threshold"].iloc[0])
+    cap = " (the cap)" if head["threshold"] >= LEVEL_CAP else ", the highest both mean curves reach"
+    interval = (
+        f"; 95 % interval {fmt(row['ci_low'], q)} to {fmt(row['ci_high'], q)}"
+        if _finite(row["ci_low"])
+        else ""
+    )
     text = (
-        f"Our query reduction at normalised performance {threshold:.2f} is {fmt(row['ours'], q)} "
-        f"(paper: {fmt(row['paper'], q)})"
+        f"Headline: at normalised performance {head['threshold']:.2f}{cap}, SHIV needs "
+        f"{fmt(row['ours'], q)} fewer labels than DAgger ({head['labels_shiv']:.0f} vs "
+        f"{head['labels_dagger']:.0f}{interval}; paper: {fmt(row['paper'], q)})"
     )
     v = verdict(row)
     if v == "paper within our 95 % interval":
-        return f"{text}; the paper's value lies within our 95 % interval."
-    return f"{text}: {v}."
+        return f"{text}; the paper's value lies within our 95 % interval." + extra
+    return f"{text}: {v}." + extra
+
+
+def random_sentence(artifact: str, out_dir: Path) -> str:
+    """SHIV against the random control matched to its queries, with the primary measure."""
+    path = out_dir / f"{artifact}_random.csv"
+    if not path.is_file():
+        return ""
+    r = pd.read_csv(path).iloc[0]
+    if not _finite(r["difference"]):
+        return "The random control did not run, so SHIV is not compared with it."
+    q = "_shiv_minus_random"
+    interval = (
+        f", 95 % interval {fmt(r['ci_low'], q)} to {fmt(r['ci_high'], q)}"
+        if _finite(r["ci_low"])
+        else ""
+    )
+    return (
+        "Against the random control, which asks as many states as SHIV at every iteration of "
+        "the same seed (measure: SHIV's normalised performance minus random's, paired by seed "
+        f"and averaged over the online iterations, {int(r['n_seeds'])} seeds): "
+        f"{fmt(r['difference'], q)}{interval}; "
+        f"{verdict_against(r['ci_low'], r['ci_high'], 'SHIV', 'random')}."
+    )
 
 
 def fig6_sentence(rows: pd.DataFrame) -> str:
@@ -219,11 +278,28 @@ def fig6_sentence(rows: pd.DataFrame) -> str:
         if len(query) and _finite(float(query.iloc[0]))
         else ""
     )
+    against = []
+    for _, r in rows[rows["quantity"].str.startswith("fig6_beats_random_")].iterrows():
+        name = r["quantity"].removeprefix("fig6_beats_random_")
+        if not _finite(r["ours"]):
+            continue
+        interval = f" [{r['ci_low']:+.1f}, {r['ci_high']:+.1f}]" if _finite(r["ci_low"]) else ""
+        label = FIG6_LABELS.get(name, name)
+        against.append(
+            f"{label} {r['ours']:+.1f}{interval}: "
+            f"{verdict_against(r['ci_low'], r['ci_high'], label, 'random')}"
+        )
+    random_text = (
+        " Against a random selector flagging as often (its expected miss rate minus the "
+        "selector's, percentage points, 95 % interval over tracks): " + "; ".join(against) + "."
+        if against
+        else ""
+    )
     return (
         f"{inside} of {len(measured)} paper miss rates lie within our 95 % intervals; our miss "
         f"rates order the selectors {ranking} (paper: {' < '.join(FIG6_PAPER_ORDER)}), and the "
         f"largest difference is {worst['selector']}, {gap} "
-        f"{side} than the paper's{flags}."
+        f"{side} than the paper's{flags}.{random_text}"
     )
 
 
@@ -273,7 +349,11 @@ def run_facts(results: pd.DataFrame | None) -> dict[str, object]:
 
 
 def artifact_section(
-    artifact: str, rows: pd.DataFrame, out_dir: Path, results: pd.DataFrame | None
+    artifact: str,
+    rows: pd.DataFrame,
+    out_dir: Path,
+    results: pd.DataFrame | None,
+    ablations: pd.DataFrame | None = None,
 ) -> str:
     """The report section of one artifact: its figure or table, numbers and sentences."""
     facts = run_facts(results)
@@ -292,6 +372,15 @@ def artifact_section(
         sentence = table1_sentence(rows, results)
     else:
         sentence = reduction_sentence(rows.iloc[0], out_dir / f"{artifact}_reduction.csv", results)
+        if text := random_sentence(artifact, out_dir):
+            sentence += f"\n\n{text}"
+        if ablations is not None and (text := eps_sentence(ablations, artifact)):
+            sentence += f"\n\n{text}"
+        curve_png = out_dir / f"{artifact}_reduction_curve.png"
+        if curve_png.is_file():
+            sentence += (
+                f"\n\n![{TITLES[artifact]}: reduction against the threshold]({curve_png.name})"
+            )
     parts.append(sentence)
     if facts["n_seeds"]:
         parts += ["", SETUP[artifact].format(**facts)]
@@ -309,6 +398,7 @@ def write_report(
     summary: pd.DataFrame,
     sweep_dirs: Mapping[str, str | Path],
     scale: str,
+    ablations: pd.DataFrame | None = None,
 ) -> Path:
     """Write ``REPORT.md`` into ``out_dir`` (atomically) for the artifacts in ``summary``."""
     out = Path(out_dir)
@@ -334,7 +424,9 @@ def write_report(
             results = load_results(sweep_dirs[artifact])
         except FileNotFoundError:
             results = None
-        sections.append(artifact_section(artifact, rows, out, results))
+        sections.append(artifact_section(artifact, rows, out, results, ablations))
+    if ablations is not None:
+        sections += ["## Ablations: departures and readings", "", ablation_markdown(ablations), ""]
     path = out / "REPORT.md"
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     tmp.write_text("\n".join(sections))

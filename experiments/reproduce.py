@@ -4,6 +4,13 @@ Runs each paper sweep (``conf/sweep/<artifact>.yaml``) as one ``shiv-run -m`` mu
 a subprocess, through a Hydra launcher plugin (joblib by default; Ray or submitit when asked),
 then aggregates the saved results into the artifacts, ``summary.csv`` and ``REPORT.md``.
 
+Stages, in order: each paper sweep; after each learning-curve sweep (Fig. 3, 4, 5) its
+random control, the same sweep with ``method=random`` and ``method.match_dir`` pointing at
+the sweep's SHIV runs, so that on every seed it asks as many states as SHIV at every
+iteration (its runs land beside the others, in ``random/seed<N>``); then the ablations of
+:mod:`shiv.experiments.ablations` (``--no-ablations`` skips them), each into its own
+directory ``<out>/sweeps/<scale>/ablations/<name>``.
+
 Resuming: every sweep writes to a fixed directory ``<out>/sweeps/<scale>/<artifact>`` with
 job subdirectories named after the swept values, and a run that finds a ``results.csv`` of
 its own config hash there returns it without recomputing (:mod:`shiv.run_identity`).
@@ -33,6 +40,7 @@ from importlib import resources
 from pathlib import Path
 
 import yaml
+from shiv.experiments.ablations import ABLATIONS, Ablation, ablation_table, write_ablation_table
 from shiv.experiments.artifacts import aggregate
 from shiv.experiments.progress import SweepProgress
 from shiv.experiments.report import write_report
@@ -45,6 +53,8 @@ SWEEPS = (
     "fig6_query_selection",
     "table1_sigma_sensitivity",
 )
+#: Sweeps followed by a random control matched to SHIV's queries per iteration.
+RANDOM_CONTROL = ("fig3_driving", "fig4_grasping", "fig5_needle")
 SCALES = ("paper", "quick")
 LAUNCHERS = ("joblib", "ray", "submitit_local", "submitit_slurm")
 #: Seeds (tracks, trials, start poses) per sweep at quick scale; paper scale uses the yaml's.
@@ -60,6 +70,10 @@ class SweepPlan:
     sweep_dir: Path
     n_runs: int
     overrides: list[str] = field(default_factory=list)
+    #: The paper sweep it runs or modifies (``name`` is the stage: ``<artifact>``,
+    #: ``<artifact>+random`` or ``ablation:<name>``).
+    artifact: str = ""
+    kind: str = "main"
 
     def command(self) -> list[str]:
         """The subprocess command (the CLI module of this interpreter, as ``shiv-run``)."""
@@ -96,21 +110,31 @@ def plan_sweep(
     launcher: str,
     seeds: int | None,
     extra: list[str],
+    *,
+    methods: tuple[str, ...] | None = None,
+    more: tuple[str, ...] = (),
+    directory: str | None = None,
+    n_seeds: int | None = None,
 ) -> SweepPlan:
     """The launch of sweep ``name`` at ``scale`` below ``root``.
 
     ``seeds`` (default: the yaml's seeds at paper scale, :data:`QUICK_SEEDS` at quick
     scale) replaces the sweep's seed range by its first ``seeds`` values; a seed count other
     than the scale's default gets its own directory so aggregates never mix seed sets.
+    ``methods`` replaces the sweep's method list, ``more`` adds overrides to every job,
+    ``directory`` (default ``name``) is the sweep's directory below ``root/<scale label>``,
+    and ``n_seeds`` (at most the run's seed count) runs only the first ``n_seeds`` seeds.
     """
     spec = sweep_spec(name)
     params = dict(spec.get("sweeper", {}).get("params", {}))
     default_seeds = n_values(params["seed"]) if scale == "paper" else QUICK_SEEDS
-    n_seeds = default_seeds if seeds is None else seeds
-    if n_seeds < 1:
-        raise ValueError(f"seeds={n_seeds} is not allowed: at least one seed per sweep")
-    label = scale if n_seeds == default_seeds else f"{scale}-{n_seeds}seeds"
-    sweep_dir = (root / label / name).resolve()
+    run_seeds = default_seeds if seeds is None else seeds
+    if run_seeds < 1:
+        raise ValueError(f"seeds={run_seeds} is not allowed: at least one seed per sweep")
+    label = scale if run_seeds == default_seeds else f"{scale}-{run_seeds}seeds"
+    if n_seeds is not None and n_seeds < run_seeds:
+        run_seeds = n_seeds
+    sweep_dir = (root / label / (directory or name)).resolve()
     overrides = [
         f"sweep={name}",
         f"scale={scale}",
@@ -119,15 +143,98 @@ def plan_sweep(
     ]
     if "subdir" in spec.get("sweep", {}):
         overrides.append(f"hydra.sweep.subdir={spec['sweep']['subdir']}")
-    if n_seeds != n_values(params["seed"]):
-        params["seed"] = seed_range(params["seed"], n_seeds)
+    if run_seeds != n_values(params["seed"]):
+        params["seed"] = seed_range(params["seed"], run_seeds)
         overrides.append(f"hydra.sweeper.params.seed='{params['seed']}'")
+    if methods is not None:
+        params["method"] = ",".join(methods)
+        overrides.append(f"hydra.sweeper.params.method='{params['method']}'")
+        if len(methods) == 1:
+            # The primary config too, so that method-specific overrides (e.g. the random
+            # control's method.match_dir) apply to a config that has them.
+            overrides.append(f"method={methods[0]}")
     if "aggregate" in spec.get("callbacks", {}):
         overrides.append("~hydra.callbacks.aggregate")
     n_runs = 1
     for value in params.values():
         n_runs *= n_values(value)
-    return SweepPlan(name, sweep_dir, n_runs, [*overrides, *extra])
+    return SweepPlan(name, sweep_dir, n_runs, [*overrides, *more, *extra], artifact=name)
+
+
+def plan_random_control(
+    main: SweepPlan, scale: str, root: Path, launcher: str, seeds: int | None, extra: list[str]
+) -> SweepPlan:
+    """The random control of a learning-curve sweep: the same sweep directory and seeds,
+    ``method=random`` matched per iteration to the sweep's SHIV runs of the same seed."""
+    plan = plan_sweep(
+        main.artifact,
+        scale,
+        root,
+        launcher,
+        seeds,
+        extra,
+        methods=("random",),
+        more=(f"method.match_dir={main.sweep_dir / 'shiv'}",),
+    )
+    plan.name, plan.kind = f"{main.artifact}+random", "random"
+    return plan
+
+
+def plan_ablation(
+    ablation: Ablation, scale: str, root: Path, launcher: str, seeds: int | None, extra: list[str]
+) -> SweepPlan:
+    """An ablation's sweep: its artifact's sweep with the ablation's methods and overrides,
+    into ``ablations/<name>`` (``ablations/<name>-<n>seeds`` when it runs fewer seeds)."""
+    n_seeds = ablation.paper_seeds if scale == "paper" and seeds is None else None
+    methods = ablation.methods if ablation.artifact in RANDOM_CONTROL else None
+    directory = ablation.directory + (f"-{n_seeds}seeds" if n_seeds else "")
+    plan = plan_sweep(
+        ablation.artifact,
+        scale,
+        root,
+        launcher,
+        seeds,
+        extra,
+        methods=methods,
+        more=ablation.overrides,
+        directory=directory,
+        n_seeds=n_seeds,
+    )
+    plan.name, plan.kind = f"ablation:{ablation.name}", "ablation"
+    return plan
+
+
+def plan_all(
+    names: list[str],
+    scale: str,
+    root: Path,
+    launcher: str,
+    seeds: int | None,
+    extra: list[str],
+    ablations: bool = True,
+) -> list[SweepPlan]:
+    """Every stage of a reproduction of ``names``, in launch order."""
+    plans = []
+    for name in names:
+        main = plan_sweep(name, scale, root, launcher, seeds, extra)
+        plans.append(main)
+        if name in RANDOM_CONTROL:
+            plans.append(plan_random_control(main, scale, root, launcher, seeds, extra))
+    if ablations:
+        plans += [
+            plan_ablation(a, scale, root, launcher, seeds, extra)
+            for a in ABLATIONS
+            if a.artifact in names
+        ]
+    return plans
+
+
+def progress_dirs(plans: list[SweepPlan]) -> list[tuple[Path, int]]:
+    """(directory, jobs) for the progress bar: stages sharing a directory add their jobs."""
+    jobs: dict[Path, int] = {}
+    for plan in plans:
+        jobs[plan.sweep_dir] = jobs.get(plan.sweep_dir, 0) + plan.n_runs
+    return list(jobs.items())
 
 
 _LIBC = ctypes.CDLL(None) if sys.platform.startswith("linux") else None
@@ -195,13 +302,21 @@ def sweep_env(launcher: str) -> dict[str, str]:
     return env
 
 
-def write_outputs(out: Path, done: dict[str, Path], scale: str) -> None:
-    """Aggregate every finished sweep into ``out``, then ``summary.csv`` and ``REPORT.md``."""
+def write_outputs(
+    out: Path,
+    done: dict[str, Path],
+    scale: str,
+    ablation_dirs: dict[str, Path] | None = None,
+) -> None:
+    """Aggregate every finished sweep into ``out``, then ``ablations.csv``, ``summary.csv``
+    and ``REPORT.md``."""
     for name, sweep_dir in done.items():
         aggregate(name, sweep_dir, out)
+    ablations = ablation_table(done, ablation_dirs or {})
+    write_ablation_table(ablations, out / "ablations.csv")
     summary = build_summary(out, done, scale)
     write_summary(summary, out / "summary.csv")
-    write_report(out, summary, done, scale)
+    write_report(out, summary, done, scale, ablations)
 
 
 def start_stamp(directory: Path) -> float:
@@ -221,6 +336,7 @@ def reproduce(
     only: list[str] | None = None,
     extra: list[str] | None = None,
     progress: bool | None = None,
+    ablations: bool = True,
 ) -> int:
     """Run the sweeps, aggregate and report. Returns 0, or 1 if a sweep failed."""
     if scale not in SCALES:
@@ -231,7 +347,7 @@ def reproduce(
         raise ValueError(f"unknown sweeps {unknown}: choose from {list(SWEEPS)}")
     out = Path(out)
     root = out / "sweeps"
-    plans = [plan_sweep(n, scale, root, launcher, seeds, list(extra or [])) for n in names]
+    plans = plan_all(names, scale, root, launcher, seeds, list(extra or []), ablations)
     env = sweep_env(launcher)
     total = sum(p.n_runs for p in plans)
     print(
@@ -241,29 +357,37 @@ def reproduce(
     )
     started = time.perf_counter()
     done: dict[str, Path] = {}
+    ablation_dirs: dict[str, Path] = {}
     failed: list[str] = []
     previous = signal.signal(signal.SIGTERM, _raise_on_sigterm)
     try:
         with SweepProgress(
-            [(p.sweep_dir, p.n_runs) for p in plans],
+            progress_dirs(plans),
             description=f"reproduce ({scale})",
             disable=None if progress is None else not progress,
             since=start_stamp(out / "logs"),
         ) as bar:
             for plan in plans:
+                if plan.kind == "random" and plan.artifact not in done:
+                    bar.write(f"reproduce: {plan.name} skipped: its SHIV runs did not finish")
+                    failed.append(plan.name)
+                    continue
                 bar.set_stage(plan.name)
                 t0 = time.perf_counter()
-                code = run_sweep(plan, out / "logs" / f"{plan.name}.log", env)
+                log_name = plan.name.replace(":", "_")
+                code = run_sweep(plan, out / "logs" / f"{log_name}.log", env)
                 finished = bar.refresh()
                 status = "done" if code == 0 else f"FAILED (exit {code})"
                 bar.write(
                     f"reproduce: {plan.name} {status} in {time.perf_counter() - t0:.0f} s; "
                     f"{finished}/{total} runs finished"
                 )
-                if code == 0:
-                    done[plan.name] = plan.sweep_dir
-                else:
+                if code != 0:
                     failed.append(plan.name)
+                elif plan.kind == "main":
+                    done[plan.name] = plan.sweep_dir
+                elif plan.kind == "ablation":
+                    ablation_dirs[plan.name.removeprefix("ablation:")] = plan.sweep_dir
     except KeyboardInterrupt:
         print(
             "reproduce: interrupted; finished runs are kept, run the same command to resume",
@@ -273,14 +397,14 @@ def reproduce(
     finally:
         signal.signal(signal.SIGTERM, previous)
     out.mkdir(parents=True, exist_ok=True)
-    write_outputs(out, done, scale)
+    write_outputs(out, done, scale, ablation_dirs)
     print(
         f"reproduce: artifacts, summary.csv and REPORT.md in {out} "
         f"({time.perf_counter() - started:.0f} s in all)",
         file=sys.stderr,
     )
     for name in failed:
-        log = out / "logs" / f"{name}.log"
+        log = out / "logs" / f"{name.replace(':', '_')}.log"
         print(f"reproduce: sweep {name} failed; see {log}", file=sys.stderr)
     return 1 if failed else 0
 
@@ -304,11 +428,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--only", default=None, help=f"comma-separated subset of {', '.join(SWEEPS)}"
     )
+    parser.add_argument(
+        "--no-ablations",
+        action="store_true",
+        help="skip the ablation sweeps (the REPORT's ablation table is then empty)",
+    )
     parser.add_argument("overrides", nargs="*", help="Hydra overrides for every shiv-run call")
     args = parser.parse_intermixed_args(argv)
     only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
     try:
-        return reproduce(args.scale, args.out, args.launcher, args.seeds, only, args.overrides)
+        return reproduce(
+            args.scale,
+            args.out,
+            args.launcher,
+            args.seeds,
+            only,
+            args.overrides,
+            ablations=not args.no_ablations,
+        )
     except ValueError as err:
         print(f"reproduce: {err}", file=sys.stderr)
         return 2

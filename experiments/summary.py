@@ -2,11 +2,19 @@
 
 Columns ``artifact, quantity, paper, ours, ci_low, ci_high, scale``. The quantities:
 
-- ``{driving,grasping,needle}_query_reduction``: 1 - L_SHIV / L_DAgger at normalised
-  performance 0.95 (a fraction), taken with its bootstrap interval from the learning-curve
-  artifact's ``<artifact>_reduction.csv``;
+- ``{driving,grasping,needle}_query_reduction``: the headline, 1 - L_SHIV / L_DAgger at the
+  highest normalised performance both mean curves reach, capped at 0.95 (a fraction), with
+  its bootstrap interval, from the learning-curve artifact's ``<artifact>_reduction.csv``;
+  ``<domain>_headline_level`` is that level; ``<domain>_at_<t>_query_reduction`` the
+  reduction at the paper's thresholds t = 0.95, 0.9, 0.8;
+- ``<domain>_shiv_minus_random``: SHIV's normalised performance minus that of the random
+  control matched to its queries per iteration, paired by seed and averaged over the online
+  iterations (``<artifact>_random.csv``); positive: SHIV beats random;
 - ``fig6_miss_rate_<selector>`` and ``fig6_query_rate_<selector>`` (percent): the mean over
-  tracks of the per-track rates;
+  tracks of the per-track rates; ``fig6_random_miss_rate_<selector>``: a random selector's
+  expected miss rate at that selector's query rate, 100 - query rate;
+  ``fig6_beats_random_<selector>``: the mean over tracks of (random's expected miss - the
+  selector's miss), in percentage points;
 - ``table1_performance_sigma_<s>`` and ``table1_labels_sigma_<s>``: final normalised
   performance and states labelled for SHIV with bandwidth s.
 
@@ -22,8 +30,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from shiv.experiments.io import load_results
-from shiv.experiments.measures import bootstrap_mean, pad_runs
+from shiv.experiments.measures import N_BOOT, PAPER_THRESHOLDS, bootstrap_mean, pad_runs
 from shiv.experiments.query_selection_figure import ORDER as FIG6_SELECTORS
+from shiv.experiments.query_selection_figure import random_advantage
 from shiv.experiments.reference import paper_values
 from shiv.experiments.sigma_table import SIGMA, summarise
 
@@ -36,45 +45,87 @@ LEARNING_CURVES = {
     "fig5_needle": "needle_query_reduction",
 }
 TABLE1_SIGMAS = (1, 50, 150, 200, 250, 350)
-N_BOOT = 1000
 NAN = float("nan")
 
 
-def reduction_rows(artifact: str, artifact_dir: Path | None) -> list[dict]:
-    """The headline reduction of a learning-curve artifact (NaN if it was not produced)."""
-    paper = float(paper_values()["query_reduction"][artifact])
-    row = {"artifact": artifact, "quantity": LEARNING_CURVES[artifact], "paper": paper}
-    path = artifact_dir / f"{artifact}_reduction.csv" if artifact_dir is not None else None
-    if path is None or not path.is_file():
-        return [{**row, "ours": NAN, "ci_low": NAN, "ci_high": NAN}]
-    table = pd.read_csv(path)
-    head = table.iloc[0]  # the artifact's headline threshold comes first
-    ours = float(head["reduction"])
+def _domain(artifact: str) -> str:
+    return LEARNING_CURVES[artifact].removesuffix("_query_reduction")
+
+
+def _reduction_value(row: pd.Series) -> tuple[float, float, float]:
+    """(reduction, ci_low, ci_high); no interval without a point estimate."""
+    ours = float(row["reduction"])
     if ours != ours:
         # The mean curves never reach the threshold: an interval from the bootstrap
         # resamples that happen to reach it would describe a quantity we do not report.
-        return [{**row, "ours": NAN, "ci_low": NAN, "ci_high": NAN}]
-    return [
-        {
-            **row,
-            "ours": ours,
-            "ci_low": float(head["ci_low"]),
-            "ci_high": float(head["ci_high"]),
-        }
+        return NAN, NAN, NAN
+    return ours, float(row["ci_low"]), float(row["ci_high"])
+
+
+def reduction_rows(artifact: str, artifact_dir: Path | None) -> list[dict]:
+    """The headline reduction of a learning-curve artifact (NaN if it was not produced), its
+    level, the reduction at the paper's thresholds, and SHIV against the random control."""
+    paper = float(paper_values()["query_reduction"][artifact])
+    domain = _domain(artifact)
+    head_row = {"artifact": artifact, "quantity": LEARNING_CURVES[artifact], "paper": paper}
+    level_row = {"artifact": artifact, "quantity": f"{domain}_headline_level", "paper": NAN}
+    extra = [
+        {"artifact": artifact, "quantity": f"{domain}_at_{t:g}_query_reduction", "paper": NAN}
+        for t in PAPER_THRESHOLDS
     ]
+    random_row = {"artifact": artifact, "quantity": f"{domain}_shiv_minus_random", "paper": NAN}
+    empty = {"ours": NAN, "ci_low": NAN, "ci_high": NAN}
+    path = artifact_dir / f"{artifact}_reduction.csv" if artifact_dir is not None else None
+    if path is None or not path.is_file():
+        return [{**r, **empty} for r in (head_row, level_row, *extra, random_row)]
+    table = pd.read_csv(path)
+    head = table.iloc[0]  # the headline level comes first
+    ours, low, high = _reduction_value(head)
+    rows = [
+        {**head_row, "ours": ours, "ci_low": low, "ci_high": high},
+        {**level_row, "ours": float(head["threshold"]), "ci_low": NAN, "ci_high": NAN},
+    ]
+    rest = table[table["kind"] == "threshold"] if "kind" in table else table.iloc[1:]
+    by_threshold = rest.set_index("threshold")
+    for t, row in zip(PAPER_THRESHOLDS, extra, strict=True):
+        if t in by_threshold.index:
+            value, low, high = _reduction_value(by_threshold.loc[t])
+            rows.append({**row, "ours": value, "ci_low": low, "ci_high": high})
+        else:
+            rows.append({**row, **empty})
+    random_path = artifact_dir / f"{artifact}_random.csv"
+    if random_path.is_file():
+        r = pd.read_csv(random_path).iloc[0]
+        rows.append(
+            {
+                **random_row,
+                "ours": float(r["difference"]),
+                "ci_low": float(r["ci_low"]),
+                "ci_high": float(r["ci_high"]),
+            }
+        )
+    else:
+        rows.append({**random_row, **empty})
+    return rows
 
 
 def fig6_rows(frame: pd.DataFrame | None) -> list[dict]:
-    """Miss rate and query rate per selector, in the paper's order."""
+    """Miss rate and query rate per selector in the paper's order, then the random control's
+    expected miss rate at each selector's query rate and the selector's advantage over it."""
     paper = paper_values()["fig6_miss_rate_percent"]
     rows = []
-    for measure in ("miss_rate", "query_rate"):
+    for measure in ("miss_rate", "query_rate", "random_miss_rate", "beats_random"):
         for name in FIG6_SELECTORS:
-            values = (
-                frame.loc[frame["selector"] == name, measure]
-                if frame is not None
-                else pd.Series(dtype=float)
-            )
+            if frame is None:
+                values = pd.Series(dtype=float)
+            else:
+                cell = frame[frame["selector"] == name]
+                if measure == "random_miss_rate":
+                    values = 100.0 - cell["query_rate"]
+                elif measure == "beats_random":
+                    values = random_advantage(cell)
+                else:
+                    values = cell[measure]
             finite = values.dropna()
             low, high = bootstrap_mean(finite, n_boot=N_BOOT)
             rows.append(

@@ -6,11 +6,16 @@ import numpy as np
 import pandas as pd
 import pytest
 from shiv.experiments.measures import (
+    headline_level,
     labels_to_reach,
     learning_curves,
     normalisation_constants,
     pad_runs,
     query_reduction,
+    random_control_difference,
+    reduction_curve,
+    reduction_table,
+    verdict_against,
     with_performance,
 )
 
@@ -85,3 +90,90 @@ def test_runs_that_stop_early_are_carried_forward():
     assert list(shiv["iteration"]) == [0, 1, 2]
     assert list(shiv["states_labeled"]) == [0, 10, 10]
     assert list(shiv["cost"]) == [5.0, 0.0, 0.0]
+
+
+# --- headline reduction, reduction curve and the random control --------------------------
+
+
+def curve_runs(method: str, step: int, perf: list[float], seeds=range(4), jitter=0.02):
+    """Runs whose mean normalised performance follows ``perf`` (C_base 10, C_sup 0); seeds
+    scatter symmetrically around it."""
+    seeds = list(seeds)
+    centre = (len(seeds) - 1) / 2
+    return [
+        {
+            "method": method,
+            "seed": s,
+            "iteration": k,
+            "states_labeled": k * step,
+            "cost": 10.0 * (1 - p) + (jitter * (i - centre) if k else 0.0),
+            "supervisor_cost": 0.0,
+        }
+        for i, s in enumerate(seeds)
+        for k, p in enumerate(perf)
+    ]
+
+
+def plateau_frame(seeds=range(4)) -> pd.DataFrame:
+    """The needle's case: SHIV plateaus at 0.92, below the paper's 0.95 threshold."""
+    return pd.DataFrame(
+        curve_runs("dagger", 100, [0.0, 0.5, 0.8, 0.9, 0.93, 0.93], seeds)
+        + curve_runs("shiv", 40, [0.0, 0.6, 0.85, 0.92, 0.92, 0.92], seeds)
+        + curve_runs("random", 40, [0.0, 0.3, 0.5, 0.6, 0.65, 0.7], seeds)
+    )
+
+
+def test_headline_level_is_the_highest_both_curves_reach_capped_at_095():
+    up = np.array([0.0, 0.5, 1.0])
+    assert headline_level({"shiv": (up, up), "dagger": (up, up)}) == 0.95
+    low = np.array([0.0, 0.4, 0.92])
+    assert headline_level({"shiv": (up, low), "dagger": (up, up)}) == pytest.approx(0.92)
+    assert np.isnan(headline_level({"shiv": (up, up)}))
+    assert np.isnan(headline_level({"shiv": (up, -up), "dagger": (up, up)}))
+
+
+def test_headline_reduction_is_defined_where_a_fixed_threshold_is_not():
+    frame = plateau_frame()
+    table = reduction_table(frame, thresholds=(0.95, 0.9, 0.8))
+    assert list(table["kind"]) == ["headline", "threshold", "threshold", "threshold"]
+    head = table.iloc[0]
+    assert head["threshold"] == pytest.approx(0.92, abs=0.01)
+    assert 0 < head["reduction"] < 1
+    assert head["ci_low"] <= head["reduction"] <= head["ci_high"]
+    assert np.isnan(table.iloc[1]["reduction"])  # 0.95: SHIV never gets there
+    assert table.iloc[3]["reduction"] > 0
+    pd.testing.assert_frame_equal(table, reduction_table(frame, thresholds=(0.95, 0.9, 0.8)))
+
+
+def test_headline_does_not_flip_with_the_seed_count():
+    few = reduction_table(plateau_frame(range(4)), thresholds=()).iloc[0]
+    many = reduction_table(plateau_frame(range(40)), thresholds=()).iloc[0]
+    assert np.isfinite(few["reduction"]) and np.isfinite(many["reduction"])
+    assert many["threshold"] == pytest.approx(few["threshold"], abs=0.01)
+    assert many["reduction"] == pytest.approx(few["reduction"], abs=0.03)
+    assert many["n_seeds"] == 40
+
+
+def test_reduction_curve_has_a_band_over_thresholds():
+    curve = reduction_curve(plateau_frame(), thresholds=(0.2, 0.5, 0.8, 0.95))
+    assert list(curve["threshold"]) == [0.2, 0.5, 0.8, 0.95]
+    reached = curve.dropna(subset=["reduction"])
+    assert len(reached) == 3
+    assert (reached["ci_low"] <= reached["reduction"] + 1e-9).all()
+    assert (reached["reduction"] <= reached["ci_high"] + 1e-9).all()
+
+
+def test_random_control_difference_is_paired_by_seed_and_signed():
+    frame = plateau_frame()
+    result = random_control_difference(frame)
+    # SHIV minus random over iterations 1..5: mean of (0.3, 0.35, 0.32, 0.27, 0.22)
+    assert result["difference"] == pytest.approx(np.mean([0.3, 0.35, 0.32, 0.27, 0.22]))
+    assert result["ci_low"] <= result["difference"] <= result["ci_high"]
+    assert result["n_seeds"] == 4
+    assert verdict_against(result["ci_low"], result["ci_high"], "SHIV", "random") == (
+        "SHIV beats random"
+    )
+    swapped = frame.replace({"method": {"shiv": "random", "random": "shiv"}})
+    assert random_control_difference(swapped)["difference"] < 0
+    assert np.isnan(random_control_difference(frame[frame["method"] != "random"])["difference"])
+    assert "no difference" in verdict_against(-0.1, 0.2, "SHIV", "random")

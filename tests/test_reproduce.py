@@ -22,17 +22,40 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from shiv.experiments.ablations import ABLATIONS, BY_NAME, ablation_table, eps_sentence
+from shiv.experiments.ablations import to_markdown as ablation_markdown
 from shiv.experiments.artifacts import aggregate
 from shiv.experiments.measures import bootstrap_mean
 from shiv.experiments.report import write_report
-from shiv.experiments.reproduce import QUICK_SEEDS, SWEEPS, main, plan_sweep
+from shiv.experiments.reproduce import (
+    QUICK_SEEDS,
+    RANDOM_CONTROL,
+    SWEEPS,
+    main,
+    plan_all,
+    plan_sweep,
+    progress_dirs,
+)
 from shiv.experiments.summary import COLUMNS, build_summary
 
+from shiv.run_identity import MANIFEST_FILE
+
 QUANTITIES = (
-    ["driving_query_reduction", "grasping_query_reduction", "needle_query_reduction"]
+    [
+        q
+        for d in ("driving", "grasping", "needle")
+        for q in (
+            f"{d}_query_reduction",
+            f"{d}_headline_level",
+            f"{d}_at_0.95_query_reduction",
+            f"{d}_at_0.9_query_reduction",
+            f"{d}_at_0.8_query_reduction",
+            f"{d}_shiv_minus_random",
+        )
+    ]
     + [
         f"fig6_{m}_{s}"
-        for m in ("miss_rate", "query_rate")
+        for m in ("miss_rate", "query_rate", "random_miss_rate", "beats_random")
         for s in ("confidence", "mmd", "qbc", "novelty", "shiv")
     ]
     + [
@@ -45,6 +68,10 @@ ARTIFACT_FILES = [
     "fig5_needle.csv",
     "fig5_needle.png",
     "fig5_needle_reduction.csv",
+    "fig5_needle_reduction_curve.csv",
+    "fig5_needle_reduction_curve.png",
+    "fig5_needle_random.csv",
+    "ablations.csv",
     "summary.csv",
     "REPORT.md",
 ]
@@ -83,6 +110,62 @@ def test_seed_override_keeps_the_sweeps_first_seed_and_gets_its_own_directory(tm
     assert plan.overrides[-1] == "a=b"
 
 
+def test_each_learning_curve_sweep_is_followed_by_its_matched_random_control(tmp_path):
+    plans = plan_all(list(SWEEPS), "quick", tmp_path, "joblib", None, [], ablations=False)
+    names = [p.name for p in plans]
+    assert names == [
+        "fig3_driving",
+        "fig3_driving+random",
+        "fig4_grasping",
+        "fig4_grasping+random",
+        "fig5_needle",
+        "fig5_needle+random",
+        "fig6_query_selection",
+        "table1_sigma_sensitivity",
+    ]
+    for name in RANDOM_CONTROL:
+        main_plan, random = plans[names.index(name)], plans[names.index(f"{name}+random")]
+        assert random.sweep_dir == main_plan.sweep_dir  # lands in random/seed<N> beside them
+        assert random.kind == "random" and random.n_runs == QUICK_SEEDS
+        assert "hydra.sweeper.params.method='random'" in random.overrides
+        assert "method=random" in random.overrides
+        assert f"method.match_dir={main_plan.sweep_dir / 'shiv'}" in random.overrides
+        assert "hydra.sweeper.params.seed='range(0,3)'" in random.overrides
+    dirs = dict(progress_dirs(plans))
+    assert dirs[plans[0].sweep_dir] == 3 * QUICK_SEEDS  # DAgger, SHIV and random counted
+    assert sum(dirs.values()) == sum(p.n_runs for p in plans)
+
+
+def test_ablations_run_into_their_own_directories_with_their_overrides(tmp_path):
+    quick = plan_all(list(SWEEPS), "quick", tmp_path, "joblib", None, [])
+    ablations = [p for p in quick if p.kind == "ablation"]
+    assert [p.name for p in ablations] == [f"ablation:{a.name}" for a in ABLATIONS]
+    main_dirs = {p.sweep_dir for p in quick if p.kind == "main"}
+    assert not main_dirs & {p.sweep_dir for p in ablations}
+    for plan in ablations:
+        ablation = BY_NAME[plan.name.removeprefix("ablation:")]
+        assert plan.sweep_dir.parent.name == "ablations"
+        assert all(o in plan.overrides for o in ablation.overrides)
+        assert plan.artifact == ablation.artifact
+    by_name = {p.name.removeprefix("ablation:"): p for p in ablations}
+    assert "hydra.sweeper.params.method='dagger,shiv'" in (
+        by_name["driving_heading_noise_3deg"].overrides
+    )
+    assert "hydra.sweeper.params.method='shiv'" in by_name["grasping_eps_code_a"].overrides
+    table1 = by_name["table1_sigma_r_equals_sigma"]
+    assert "method.sigma_r=${method.sigma}" in table1.overrides
+    assert table1.n_runs == 6 * QUICK_SEEDS  # quick: the quick seeds, like everything else
+    paper = plan_all(["table1_sigma_sensitivity"], "paper", tmp_path, "joblib", None, [])
+    (paper_table1,) = [p for p in paper if p.kind == "ablation"]
+    assert paper_table1.n_runs == 6 * 10
+    assert "hydra.sweeper.params.seed='range(0,10)'" in paper_table1.overrides
+    assert paper_table1.sweep_dir.name == "table1_sigma_r_equals_sigma-10seeds"
+    only_needle = plan_all(["fig5_needle"], "quick", tmp_path, "joblib", None, [])
+    assert {BY_NAME[p.name.removeprefix("ablation:")].artifact for p in only_needle[2:]} == {
+        "fig5_needle"
+    }
+
+
 def test_bad_arguments_fail_with_a_message(capsys):
     assert main(["--scale", "quick", "--only", "fig9"]) == 2
     assert "fig9" in capsys.readouterr().err
@@ -99,11 +182,15 @@ def write_run(directory: Path, rows: list[dict]) -> None:
     pd.DataFrame(rows).to_csv(directory / "results.csv", index=False)
 
 
-def learning_runs(root: Path, domain: str, seeds: int = 4) -> None:
-    per_label = {"dagger": 100, "shiv": 35}
-    for method, step in per_label.items():
+def learning_runs(root: Path, domain: str, seeds: int = 4, methods=("dagger", "shiv", "random")):
+    """DAgger, SHIV and SHIV's random control (same labels as SHIV, slower to improve)."""
+    per_label = {"dagger": 100, "shiv": 35, "random": 35}
+    for method in methods:
+        step = per_label[method]
         for s in range(seeds):
             costs = [10.0, 6.0 - 0.2 * s, 2.0, 1.0, 1.0]
+            if method == "random":
+                costs = [10.0, 8.0 - 0.2 * s, 5.0, 3.0, 2.0]
             rows = [
                 {
                     "domain": domain,
@@ -124,22 +211,34 @@ def learning_runs(root: Path, domain: str, seeds: int = 4) -> None:
 
 
 def fig6_runs(root: Path, seeds: int = 4) -> None:
+    """Per-track rates. A random selector at query rate q expects to miss 100 - q: here the
+    committee and confidence sit at random's level, SHIV and the one-class SVM beat it."""
     base = {"confidence": 60, "mmd": 44, "qbc": 41, "novelty": 22, "shiv": 14}
     for s in range(seeds):
-        rows = [
-            {
-                "selector": name,
-                "seed": 1000 + s,
-                "miss_rate": miss + s,
-                "query_rate": 100 - miss - s,
-                "n_truly_risky": 20,
-                "n_states": 60,
-                "horizon": 60,
-                "feature_dim": 27225,
-                "d0_size": 120,
-            }
-            for name, miss in base.items()
-        ]
+        rows = []
+        for name, miss in base.items():
+            q = 100 - miss - s - (30 if name in ("shiv", "novelty") else 0)
+            flags = (
+                {"flag_outside_g_s": q / 2, "flag_inside_g_r": q / 4, "flag_both": q / 4}
+                if name == "shiv"
+                else {"flag_novel": float(q)}
+                if name == "novelty"
+                else {}
+            )
+            rows.append(
+                {
+                    "selector": name,
+                    "seed": 1000 + s,
+                    "miss_rate": miss + s,
+                    "query_rate": q,
+                    "n_truly_risky": 20,
+                    "n_states": 60,
+                    "horizon": 60,
+                    "feature_dim": 27225,
+                    "d0_size": 120,
+                    **flags,
+                }
+            )
         write_run(root / f"seed{1000 + s}", rows)
 
 
@@ -190,8 +289,10 @@ def test_summary_has_every_quantity_with_the_paper_value(synthetic):
     assert paper["fig6_miss_rate_shiv"] == 15
     assert paper["table1_labels_sigma_350"] == 521
     assert math.isnan(paper["fig6_query_rate_shiv"])
-    measured = summary.dropna(subset=["ours", "ci_low", "ci_high"])
-    assert len(measured) == len(summary)
+    levels = summary["quantity"].str.endswith("_headline_level")
+    assert summary.loc[levels, "ci_low"].isna().all()  # a level is chosen, not estimated
+    measured = summary[~levels].dropna(subset=["ours", "ci_low", "ci_high"])
+    assert len(measured) == (~levels).sum()
     assert (measured["ci_low"] <= measured["ours"] + 1e-9).all()
     assert (measured["ours"] <= measured["ci_high"] + 1e-9).all()
     ours = summary.set_index("quantity")["ours"]
@@ -205,7 +306,8 @@ def test_summary_and_report_are_reproducible_and_honest_about_missing_sweeps(syn
     pd.testing.assert_frame_equal(first, build_summary(out, sweeps, "quick"))
     partial = {"fig5_needle": sweeps["fig5_needle"]}
     summary = build_summary(out, partial, "paper")
-    assert summary.loc[summary["quantity"] != "needle_query_reduction", "ours"].isna().all()
+    assert summary.loc[summary["artifact"] != "fig5_needle", "ours"].isna().all()
+    assert summary.loc[summary["artifact"] == "fig5_needle", "ours"].notna().all()
     assert (summary["scale"] == "paper").all()
 
 
@@ -226,6 +328,77 @@ def test_report_embeds_figures_and_compares_every_artifact(synthetic):
     assert write_report(out, summary, sweeps, "quick").read_text() == text
 
 
+def test_fig6_csv_has_the_random_control_and_the_flag_split(synthetic):
+    out, _ = synthetic
+    fig6 = pd.read_csv(out / "fig6_query_selection.csv").set_index("selector")
+    shiv = fig6.loc["shiv"]
+    assert shiv["random_miss_rate_mean"] == pytest.approx(100 - shiv["query_rate_mean"])
+    assert shiv["beats_random_mean"] == pytest.approx(30.0)
+    assert shiv["beats_random_ci_low"] <= 30.0 <= shiv["beats_random_ci_high"]
+    flags = shiv[["flag_outside_g_s_mean", "flag_inside_g_r_mean", "flag_both_mean"]]
+    assert flags.sum() == pytest.approx(shiv["query_rate_mean"])
+    assert fig6.loc["qbc", "beats_random_mean"] == pytest.approx(0.0)
+
+
+def test_learning_curves_draw_the_random_control_and_the_reduction_curve(synthetic):
+    out, _ = synthetic
+    curves = pd.read_csv(out / "fig4_grasping.csv")
+    assert set(curves["method"]) == {"dagger", "shiv", "random"}
+    assert (out / "fig4_grasping_reduction_curve.png").is_file()
+    curve = pd.read_csv(out / "fig4_grasping_reduction_curve.csv")
+    assert curve["threshold"].is_monotonic_increasing and len(curve) >= 10
+    reduction = pd.read_csv(out / "fig4_grasping_reduction.csv")
+    assert list(reduction["kind"]) == ["headline", "threshold", "threshold", "threshold"]
+    assert list(reduction["threshold"][1:]) == [0.95, 0.9, 0.8]
+    random = pd.read_csv(out / "fig4_grasping_random.csv").iloc[0]
+    assert random["difference"] > 0 and random["ci_low"] > 0
+
+
+def ablation_runs(root: Path, seeds: int = 4) -> None:
+    """SHIV re-run under an ablation: fewer labels than the default's SHIV, same costs."""
+    for s in range(seeds):
+        rows = [
+            {
+                "domain": "grasping",
+                "method": "shiv",
+                "seed": s,
+                "iteration": k,
+                "states_labeled": k * 20,
+                "cost": c + 0.1 * s,
+                "supervisor_cost": 1.0 + 0.1 * s,
+                "d_r_fraction": 0.0 if k < 4 else float("nan"),
+            }
+            for k, c in enumerate([10.0, 6.0 - 0.2 * s, 2.0, 1.0, 1.0])
+        ]
+        write_run(root / "shiv" / f"seed{s}", rows)
+
+
+def test_ablation_table_reuses_the_methods_it_does_not_rerun(synthetic, tmp_path):
+    out, sweeps = synthetic
+    ablation_dir = tmp_path / "ablations" / "grasping_eps_code_a"
+    ablation_runs(ablation_dir)
+    table = ablation_table(sweeps, {"grasping_eps_code_a": ablation_dir})
+    pd.testing.assert_frame_equal(
+        table, ablation_table(sweeps, {"grasping_eps_code_a": ablation_dir})
+    )
+    assert list(table["variant"]) == ["default", "ablation"]
+    default, ablation = table.iloc[0], table.iloc[1]
+    assert default["labels_dagger"] == ablation["labels_dagger"]  # DAgger reused
+    assert ablation["labels_shiv"] < default["labels_shiv"]
+    assert ablation["reduction"] > default["reduction"]
+    assert ablation["d_r_fraction"] == 0.0
+    md = ablation_markdown(table)
+    assert "grasping_eps_code_a" in md and "`method.eps=0.45`" in md
+    assert "authors' code (A)" in eps_sentence(table, "fig4_grasping")
+    assert eps_sentence(table, "fig3_driving") == ""
+    summary = build_summary(out, sweeps, "quick")
+    text = write_report(out, summary, sweeps, "quick", table).read_text()
+    assert "## Ablations" in text and "Eps, the text against the code" in text
+    assert "SHIV beats random" in text
+    assert "One-class SVM beats random" in text
+    assert "_reduction_curve.png)" in text
+
+
 def test_bootstrap_mean_is_seeded_and_needs_two_values():
     values = np.arange(10.0)
     assert bootstrap_mean(values) == bootstrap_mean(values)
@@ -241,8 +414,14 @@ def artifact_bytes(out: Path) -> dict[str, bytes]:
     return {name: (out / name).read_bytes() for name in ARTIFACT_FILES}
 
 
-def run_stats(out: Path) -> dict[Path, tuple[int, int]]:
-    return {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.rglob("results.csv")}
+def run_stats(out: Path, finished_only: bool = False) -> dict[Path, tuple[int, int]]:
+    """(inode, mtime) of every results.csv below ``out``; with ``finished_only``, only of
+    runs that declared themselves finished (``manifest.json``, written last)."""
+    return {
+        p: (p.stat().st_ino, p.stat().st_mtime_ns)
+        for p in out.rglob("results.csv")
+        if not finished_only or (p.parent / MANIFEST_FILE).is_file()
+    }
 
 
 def children(pid: int) -> list[int]:
@@ -252,10 +431,13 @@ def children(pid: int) -> list[int]:
 
 
 def kill_after_first_run(command: list[str], out: Path) -> dict[Path, tuple[int, int]]:
-    """Start ``command``; once a run has finished, kill -9 it and every sweep process."""
+    """Start ``command``; once a run has finished, kill -9 it and every sweep process.
+
+    Returns the runs finished at the kill (a results.csv whose manifest is not yet written
+    belongs to a run that did not finish, and is rightly recomputed)."""
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 240
-    while not list(out.rglob("results.csv")) and time.monotonic() < deadline:
+    while not list(out.rglob(MANIFEST_FILE)) and time.monotonic() < deadline:
         assert proc.poll() is None, "the sweep ended before it could be interrupted"
         time.sleep(0.05)
     sweep_groups = children(proc.pid)
@@ -265,7 +447,7 @@ def kill_after_first_run(command: list[str], out: Path) -> dict[Path, tuple[int,
         with contextlib.suppress(ProcessLookupError):
             os.killpg(group, signal.SIGKILL)
     time.sleep(0.5)
-    return run_stats(out / "sweeps")
+    return run_stats(out / "sweeps", finished_only=True)
 
 
 def resume_equals_uninterrupted(tmp_path: Path, args: list[str], n_runs: int) -> None:
@@ -288,17 +470,30 @@ def resume_equals_uninterrupted(tmp_path: Path, args: list[str], n_runs: int) ->
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
 def test_killed_reproduction_resumes_without_recomputing(tmp_path):
-    """Two needle runs one after the other; kill -9 everything after the first."""
-    args = ["--scale", "quick", "--only", "fig5_needle", "--seeds", "1", "hydra.launcher.n_jobs=1"]
-    resume_equals_uninterrupted(tmp_path, args, n_runs=2)
+    """Needle DAgger, SHIV and SHIV's random control one after the other; kill -9
+    everything after the first."""
+    args = [
+        "--scale",
+        "quick",
+        "--only",
+        "fig5_needle",
+        "--seeds",
+        "1",
+        "--no-ablations",
+        "hydra.launcher.n_jobs=1",
+    ]
+    resume_equals_uninterrupted(tmp_path, args, n_runs=3)
 
 
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
 def test_hard_kill_of_a_parallel_sweep_then_resume(tmp_path):
-    """Four needle runs on every core; kill -9 everything once the first has finished."""
+    """Six needle runs (two seeds of DAgger, SHIV, random) on every core; kill -9 everything
+    once the first has finished."""
     resume_equals_uninterrupted(
-        tmp_path, ["--scale", "quick", "--only", "fig5_needle", "--seeds", "2"], n_runs=4
+        tmp_path,
+        ["--scale", "quick", "--only", "fig5_needle", "--seeds", "2", "--no-ablations"],
+        n_runs=6,
     )
 
 
@@ -335,8 +530,9 @@ def test_an_unreached_headline_threshold_has_no_interval_in_the_summary(tmp_path
             "n_seeds": [40, 40],
         }
     ).to_csv(tmp_path / "fig5_needle_reduction.csv", index=False)
-    (row,) = reduction_rows("fig5_needle", tmp_path)
+    row, level, *_ = reduction_rows("fig5_needle", tmp_path)
     assert row["quantity"] == "needle_query_reduction"
+    assert level["quantity"] == "needle_headline_level" and level["ours"] == 0.9
     assert all(row[k] != row[k] for k in ("ours", "ci_low", "ci_high"))
 
 

@@ -1,0 +1,337 @@
+"""The ablation registry (issue 9, item 7): every departure from the paper or reading of it,
+in one place, and the table of the headline numbers each gives beside the default's.
+
+An :class:`Ablation` names the paper sweep it modifies (``artifact``), the Hydra overrides it
+adds, and the methods it re-runs; the other methods' runs are reused from the main sweep
+(they are identical: e.g. DAgger does not standardise for a kernel, so freezing SHIV's
+standardisation leaves DAgger's runs as they are). The reproduction runs each ablation into
+``<out>/sweeps/<scale>/ablations/<name>``, never into a main sweep's directory.
+
+At paper scale an ablation may use fewer seeds than its sweep where its cost demands
+(``paper_seeds``: the first seeds of the sweep's range); the default's numbers in the table
+are then computed on the same seeds, so each row compares like with like. At quick scale
+every ablation uses the quick seeds.
+
+To add an ablation, append an entry to :data:`ABLATIONS` (the driving-domain choices of
+issue 9 item 3, the view, the field of view, the HOG geometry and D0's extent, go in
+:data:`DRIVING_CHOICES` once the domain exposes them as config keys).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from shiv.experiments.io import load_results
+from shiv.experiments.measures import learning_curves, reduction_table
+from shiv.experiments.sigma_table import summarise as sigma_summary
+
+from shiv.results import write_csv_atomic
+
+LEARNING_CURVE_ARTIFACTS = ("fig3_driving", "fig4_grasping", "fig5_needle")
+
+
+@dataclass(frozen=True)
+class Ablation:
+    """One departure or reading, run as a modified copy of a paper sweep."""
+
+    name: str
+    changes: str
+    artifact: str
+    overrides: tuple[str, ...]
+    #: Methods re-run with the overrides; the sweep's other methods are reused.
+    methods: tuple[str, ...] = ("shiv",)
+    #: Seeds at paper scale (the first of the sweep's range); None: all of the sweep's.
+    paper_seeds: int | None = None
+    #: Which reading it stands for, e.g. "authors' code (A)"; shown in the report.
+    source: str = ""
+
+    @property
+    def directory(self) -> str:
+        return f"ablations/{self.name}"
+
+
+DRIVING = (
+    Ablation(
+        "driving_heading_noise_3deg",
+        "3 degrees of heading noise per frame (our earlier car; the paper's is noiseless)",
+        "fig3_driving",
+        ("domain.env.heading_noise_deg=3",),
+        methods=("dagger", "shiv"),
+    ),
+)
+#: Driving-domain choices left open by the paper (issue 9 item 3: the view, drawing of car
+#: and road, field of view, HOG geometry, D0's extent). Each becomes an Ablation of
+#: fig3_driving with methods=("dagger", "shiv"), since it changes the domain.
+DRIVING_CHOICES: tuple[Ablation, ...] = ()
+STANDARDISATION = tuple(
+    Ablation(
+        f"{artifact.split('_', 1)[1]}_standardise_frozen",
+        "kernel standardisation fitted on D0 and frozen (ours before issue 9; the authors' "
+        "code refits on the current D)",
+        artifact,
+        ("domain.kernel.standardise=frozen",),
+    )
+    for artifact in LEARNING_CURVE_ARTIFACTS
+)
+EPS_RULES = (
+    Ablation(
+        "grasping_eps_quantile_0.9",
+        "eps at the 90th percentile of the training error (text: the median)",
+        "fig4_grasping",
+        ("method.eps=quantile:0.9",),
+        source="a quantile",
+    ),
+    Ablation(
+        "grasping_eps_code_a",
+        "eps fixed at 0.45 and sigma = sigma_r = 5",
+        "fig4_grasping",
+        ("method.eps=0.45", "method.sigma=5", "method.sigma_r=5"),
+        source="authors' code (A)",
+    ),
+    Ablation(
+        "grasping_carve_out_code_b",
+        "D_r of at most one state, the last of D (the stale loop index)",
+        "fig4_grasping",
+        ("method.carve_out=last_state",),
+        source="authors' code (B)",
+    ),
+    Ablation(
+        "needle_eps_quantile_0.9",
+        "eps at the 90th percentile of the training error (text: the median)",
+        "fig5_needle",
+        ("method.eps=quantile:0.9",),
+        source="a quantile",
+    ),
+    Ablation(
+        "needle_carve_out_code_b",
+        "D_r of at most one state, as the authors' grasping code (B) ran",
+        "fig5_needle",
+        ("method.carve_out=last_state",),
+        source="authors' code (B)",
+    ),
+)
+TABLE1 = (
+    Ablation(
+        "table1_sigma_r_equals_sigma",
+        "sigma_r = sigma for every sigma (our default keeps the fixed sigma_r = 200)",
+        "table1_sigma_sensitivity",
+        ("method.sigma_r=${method.sigma}",),
+        paper_seeds=10,
+        source="a reading of Table I",
+    ),
+)
+ABLATIONS: tuple[Ablation, ...] = (
+    *DRIVING,
+    *DRIVING_CHOICES,
+    *STANDARDISATION,
+    *EPS_RULES,
+    *TABLE1,
+)
+BY_NAME = {a.name: a for a in ABLATIONS}
+COLUMNS = [
+    "ablation",
+    "artifact",
+    "variant",
+    "n_seeds",
+    "level",
+    "reduction",
+    "ci_low",
+    "ci_high",
+    "final_performance",
+    "labels_shiv",
+    "labels_dagger",
+    "d_r_fraction",
+    "labels_per_sigma",
+]
+
+
+def _load(directory: Path | None) -> pd.DataFrame | None:
+    if directory is None:
+        return None
+    try:
+        return load_results(directory)
+    except FileNotFoundError:
+        return None
+
+
+def ablation_frames(
+    ablation: Ablation, main_dir: Path, ablation_dir: Path
+) -> tuple[pd.DataFrame | None, pd.DataFrame | None]:
+    """(default, ablation) runs on the ablation's seeds, or None where runs are missing.
+
+    The ablation's frame holds its own runs of ``ablation.methods`` and the main sweep's runs
+    of every other method (the random control excepted: it belongs to the main comparison).
+    """
+    main = _load(main_dir)
+    own = _load(ablation_dir)
+    if main is None or own is None:
+        return None, None
+    if "method" in main:
+        main = main[main["method"] != "random"]
+    seeds = sorted(own["seed"].unique())
+    default = main[main["seed"].isin(seeds)]
+    if ablation.artifact in LEARNING_CURVE_ARTIFACTS:
+        reused = default[~default["method"].isin(ablation.methods)]
+        own = pd.concat([own[own["method"].isin(ablation.methods)], reused], ignore_index=True)
+    return default.reset_index(drop=True), own.reset_index(drop=True)
+
+
+def headline_numbers(frame: pd.DataFrame, artifact: str) -> dict[str, object]:
+    """The numbers an ablation row reports for ``frame`` (one variant)."""
+    nan = float("nan")
+    row: dict[str, object] = {"n_seeds": int(frame["seed"].nunique())}
+    if artifact == "table1_sigma_sensitivity":
+        summary = sigma_summary(frame)
+        row["labels_per_sigma"] = "; ".join(
+            f"{s:g}: {n:.0f}"
+            for s, n in zip(summary["sigma"], summary["states_labeled_mean"], strict=True)
+        )
+        row["final_performance"] = nan
+        return row
+    head = reduction_table(frame, thresholds=()).iloc[0]
+    curves = learning_curves(frame)
+    last = curves[curves["iteration"] == curves["iteration"].max()].set_index("method")
+    row.update(
+        {
+            "level": head["threshold"],
+            "reduction": head["reduction"],
+            "ci_low": head["ci_low"],
+            "ci_high": head["ci_high"],
+            "final_performance": last["performance_mean"].get("shiv", nan),
+            "labels_shiv": last["states_labeled_mean"].get("shiv", nan),
+            "labels_dagger": last["states_labeled_mean"].get("dagger", nan),
+        }
+    )
+    if "d_r_fraction" in frame:
+        shiv = frame[(frame["method"] == "shiv") & frame["d_r_fraction"].notna()]
+        if len(shiv):
+            final = shiv.loc[shiv.groupby("seed")["iteration"].idxmax(), "d_r_fraction"]
+            row["d_r_fraction"] = float(final.mean())
+    return row
+
+
+def ablation_table(
+    main_dirs: Mapping[str, Path], ablation_dirs: Mapping[str, Path]
+) -> pd.DataFrame:
+    """Two rows (``default``, ``ablation``) per ablation that has runs, in registry order."""
+    rows = []
+    for ablation in ABLATIONS:
+        if ablation.name not in ablation_dirs or ablation.artifact not in main_dirs:
+            continue
+        default, own = ablation_frames(
+            ablation, Path(main_dirs[ablation.artifact]), Path(ablation_dirs[ablation.name])
+        )
+        if default is None or own is None or default.empty:
+            continue
+        for variant, frame in (("default", default), ("ablation", own)):
+            rows.append(
+                {
+                    "ablation": ablation.name,
+                    "artifact": ablation.artifact,
+                    "variant": variant,
+                    **headline_numbers(frame, ablation.artifact),
+                }
+            )
+    table = pd.DataFrame(rows, columns=COLUMNS)
+    return table
+
+
+def write_ablation_table(table: pd.DataFrame, path: Path) -> Path:
+    """``ablations.csv``, atomically."""
+    return write_csv_atomic(table, path)
+
+
+def _pct(x: object) -> str:
+    return "n/a" if not _finite(x) else f"{100 * float(x):.1f} %"
+
+
+def _num(x: object, digits: int = 2) -> str:
+    return "n/a" if not _finite(x) else f"{float(x):.{digits}f}"
+
+
+def _finite(x: object) -> bool:
+    try:
+        return bool(np.isfinite(float(x)))
+    except (TypeError, ValueError):
+        return False
+
+
+def describe(row: pd.Series) -> str:
+    """One variant's headline: the reduction at its level, with interval."""
+    if _finite(row.get("reduction")):
+        ci = (
+            f" [{_pct(row['ci_low'])}, {_pct(row['ci_high'])}]"
+            if _finite(row.get("ci_low"))
+            else ""
+        )
+        return f"{_pct(row['reduction'])}{ci} at {_num(row['level'])}"
+    if _finite(row.get("level")):
+        return f"n/a at {_num(row['level'])}"
+    return "n/a (no level both reach)"
+
+
+def to_markdown(table: pd.DataFrame) -> str:
+    """The REPORT's ablation table: each ablation's numbers beside the default's."""
+    if table.empty:
+        return "No ablation was run (`--no-ablations`, or its sweeps failed)."
+    lines = [
+        "| ablation | what it changes | overrides | seeds | reduction at level "
+        "(default → ablation) | final normalised performance | SHIV labels |",
+        "|---|---|---|---:|---|---|---|",
+    ]
+    for name, pair in table.groupby("ablation", sort=False):
+        ablation = BY_NAME[name]
+        d = pair[pair["variant"] == "default"].iloc[0]
+        a = pair[pair["variant"] == "ablation"].iloc[0]
+        overrides = " ".join(f"`{o}`" for o in ablation.overrides)
+        what = f"{ablation.changes} ({ablation.source})" if ablation.source else ablation.changes
+        if ablation.artifact == "table1_sigma_sensitivity":
+            lines.append(
+                f"| {name} | {what} | {overrides} | {int(a['n_seeds'])} | labels per sigma: "
+                f"{d['labels_per_sigma']} → {a['labels_per_sigma']} | | |"
+            )
+            continue
+        lines.append(
+            f"| {name} | {what} | {overrides} | {int(a['n_seeds'])} | {describe(d)} → "
+            f"{describe(a)} | {_num(d['final_performance'])} → {_num(a['final_performance'])} "
+            f"| {_num(d['labels_shiv'], 0)} → {_num(a['labels_shiv'], 0)} |"
+        )
+    lines += [
+        "",
+        "Reduction: 1 - L_SHIV / L_DAgger at the highest normalised performance both mean "
+        "curves reach (capped at 0.95), 95 % bootstrap interval over seeds; the default is "
+        "computed on the ablation's seeds. Methods an ablation does not re-run are reused from "
+        "the main sweep.",
+    ]
+    return "\n".join(lines)
+
+
+def eps_sentence(table: pd.DataFrame, artifact: str) -> str:
+    """The text's eps rule beside the authors' code's behaviour, for ``artifact``'s section."""
+    rows = table[
+        (table["artifact"] == artifact) & table["ablation"].isin([a.name for a in EPS_RULES])
+    ]
+    if rows.empty:
+        return ""
+    default = rows[rows["variant"] == "default"].iloc[0]
+
+    def dr(row: pd.Series) -> str:
+        frac = row.get("d_r_fraction")
+        return f", |D_r| / |D| = {_num(frac)}" if _finite(frac) else ""
+
+    parts = [
+        f"the text's rule (eps = median training error) gives {describe(default)}{dr(default)}"
+    ]
+    for name, pair in rows.groupby("ablation", sort=False):
+        ablation = BY_NAME[name]
+        a = pair[pair["variant"] == "ablation"].iloc[0]
+        parts.append(f"{ablation.source}, {ablation.changes}, gives {describe(a)}{dr(a)}")
+    return (
+        "Eps, the text against the code: "
+        + "; ".join(parts)
+        + " (query reduction at its level, from the ablation table)."
+    )
