@@ -68,7 +68,7 @@ def plot_learning_curves(curves_csv: Path, reduction_csv: Path, png_path: Path, 
         )
         ax.axhline(head["threshold"], color="0.5", ls=":", lw=1)
     else:
-        ax.set_title(f"{title}\n(no level that both mean curves reach)")
+        ax.set_title(f"{title}\n(no level above the D0 policy's that both mean curves reach)")
     ax.set_xlabel("states labelled (online queries)")
     ax.set_ylabel("normalised performance")
     ax.grid(alpha=0.3)

@@ -326,8 +326,9 @@ def reduction_table(
 
     Columns: ``kind, threshold, labels_<treatment>, labels_<baseline>, reduction, ci_low,
     ci_high, boot_defined`` (the share of bootstrap draws on which both resampled mean curves
-    reach the threshold; the interval is over those draws) and ``n_seeds``. The headline's
-    interval keeps the level fixed at the full sample's.
+    reach the threshold; the interval is over those draws, and NaN where the full sample's
+    reduction is) and ``n_seeds``. The headline's interval keeps the level fixed at the full
+    sample's.
     """
     grids = SeedGrids(frame, [treatment, baseline])
     full = grids.curves()
@@ -342,6 +343,10 @@ def reduction_table(
     for j, (kind, t) in enumerate(levels):
         l_t, l_b, red = _reduction(full, t, treatment, baseline)
         low, high, share = _percentile_interval(draws[:, j]) if np.isfinite(t) else (np.nan,) * 3
+        if not np.isfinite(red):
+            # No point estimate: an interval from the draws that happen to reach the level
+            # would describe a quantity we do not report.
+            low, high = float("nan"), float("nan")
         rows.append(
             {
                 "kind": kind,

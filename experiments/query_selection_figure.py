@@ -135,7 +135,8 @@ def plot_query_selection(csv_path: Path, png_path: Path) -> Path:
     )
     left.set_ylabel("% of truly risky states called safe")
     left.set_title(f"Fig. 6: missed risky states ({int(summary['n_trials'].max())} tracks)")
-    left.legend(fontsize=8)
+    left.set_ylim(0, 125)  # room above 100 % for the legend
+    left.legend(fontsize=7, ncol=3, loc="upper center")
     flags = [c for c in summary.columns if c.startswith("flag_") and c.endswith("_mean")]
     flags = [c for c in flags if summary[c].notna().any()]
     if flags:
@@ -151,7 +152,10 @@ def plot_query_selection(csv_path: Path, png_path: Path) -> Path:
         right.errorbar(
             x, summary["query_rate_mean"], yerr=summary["query_rate_se"], fmt="none", ecolor="k"
         )
-        right.legend(fontsize=7, title="flagged because", title_fontsize=7)
+        right.set_ylim(0, 1.45 * max(float(np.nanmax(bottom)), 1.0))
+        right.legend(
+            fontsize=7, title="flagged because", title_fontsize=7, ncol=2, loc="upper left"
+        )
     else:
         right.bar(
             x, summary["query_rate_mean"], 0.5, yerr=summary["query_rate_se"], color="#e6750a"

@@ -177,3 +177,9 @@ def test_random_control_difference_is_paired_by_seed_and_signed():
     assert random_control_difference(swapped)["difference"] < 0
     assert np.isnan(random_control_difference(frame[frame["method"] != "random"])["difference"])
     assert "no difference" in verdict_against(-0.1, 0.2, "SHIV", "random")
+
+
+def test_no_interval_where_the_full_sample_gives_no_reduction():
+    table = reduction_table(plateau_frame(), thresholds=(0.95,))
+    row = table.iloc[1]
+    assert np.isnan(row["reduction"]) and np.isnan(row["ci_low"]) and np.isnan(row["ci_high"])

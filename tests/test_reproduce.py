@@ -263,9 +263,12 @@ def table1_runs(root: Path, seeds: int = 4) -> None:
             write_run(root / f"sigma{float(sigma)}" / f"seed{s}", rows)
 
 
-@pytest.fixture
-def synthetic(tmp_path):
-    """Sweep directories of all five artifacts with fake runs, aggregated into ``out``."""
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory):
+    """Sweep directories of all five artifacts with fake runs, aggregated into ``out``
+    (once per module: aggregation bootstraps every curve; tests only read it, or rewrite
+    the report, which is deterministic)."""
+    tmp_path = tmp_path_factory.mktemp("synthetic")
     sweeps = {name: tmp_path / "sweeps" / name for name in SWEEPS}
     learning_runs(sweeps["fig3_driving"], "driving")
     learning_runs(sweeps["fig4_grasping"], "grasping")
