@@ -149,13 +149,16 @@ def test_same_seeds_same_observations_and_cost() -> None:
     assert runs[0][1] == runs[1][1] and runs[0][2] == runs[1][2]
 
 
-def test_supervisor_beats_constant_action() -> None:
-    env = DrivingEnv(trial_seed=1)
+@pytest.mark.parametrize("noise, factor", [(0.0, 2), (3.0, 5)])
+def test_supervisor_beats_constant_action(noise: float, factor: int) -> None:
+    """Noiseless (the default), driving straight crashes at every corner; with heading
+    noise it drifts off the straights too."""
+    env = DrivingEnv(trial_seed=1, heading_noise_deg=noise)
     drive(env, env.expert_action, 700, seed=0)
     expert = env.episode_cost()
     drive(env, lambda: 1, 700, seed=0)
     straight = env.episode_cost()
-    assert expert <= 3 and straight >= 5 * max(expert, 1)
+    assert expert <= 3 and straight >= factor * max(expert, 1)
 
 
 def test_state_round_trip(env: DrivingEnv) -> None:
@@ -192,3 +195,40 @@ def test_every_view_renders_and_gives_features(view: str) -> None:
     assert env.observation_space.contains(obs)
     assert env.render().shape == (250, 250, 3)
     assert env.observation_frame().shape == (125, 125, 3)
+
+
+def test_car_is_noiseless_by_default_and_noise_is_an_option() -> None:
+    """The paper's car: a control instantly turns the heading; noise is only an option."""
+    env = DrivingEnv(trial_seed=0)
+    assert env.simulator.heading_noise == 0.0
+    env.reset(seed=0)
+    start = env.get_state().car
+    nxt, crashed = env.simulator.step(start, 2)  # no rng needed without noise
+    assert not crashed
+    assert nxt.heading == pytest.approx(start.heading + np.radians(15.0))
+    noisy = DrivingEnv(trial_seed=0, heading_noise_deg=3.0)
+    assert noisy.simulator.heading_noise == pytest.approx(np.radians(3.0))
+
+
+def test_driving_config_defaults(compose_cfg) -> None:
+    cfg = compose_cfg(["domain=driving", "method=dagger"])
+    assert cfg.domain.env.heading_noise_deg == 0.0
+    assert cfg.domain.env.view == "car_north"
+    assert (cfg.demo_episodes, cfg.demo_horizon) == (1, 300)
+    assert (cfg.iterations, cfg.horizon) == (6, 700)
+
+
+def test_calibration_refuses_evaluation_seeds() -> None:
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "benchmarks" / "driving_calibration.py"
+    spec = importlib.util.spec_from_file_location("driving_calibration", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.parse_seeds("5000-5002,5010") == [5000, 5001, 5002, 5010]
+    for bad in ("0-39", "1000", "4999-5001", "6000"):
+        with pytest.raises(SystemExit, match="development"):
+            module.parse_seeds(bad)
+    with pytest.raises(ValueError, match="development"):
+        module.run_seed(7, [], "/nonexistent")

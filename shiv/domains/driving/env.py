@@ -55,10 +55,10 @@ class DrivingEnv(ShivEnv):
         Distance per frame.
     heading_noise_deg:
         Std of the per-frame Gaussian heading disturbance (drawn from ``self.np_random``).
-        The paper's dynamics are noiseless; without noise a car that never steers only
-        crashes at the corners (~6 crashes in 700 frames, barely worse than a trained
-        policy), with 3 degrees it drifts off the straights too (~24), which opens the gap
-        between an untrained policy and the supervisor that Fig. 3 measures.
+        Default 0: the paper's car is noiseless ("a control input instantly changes the
+        angle at a unit speed"), so a roll-out is fixed by the policy and the start noise.
+        Noise (e.g. 3 degrees: the car also drifts off the straights) is an option, for
+        ablations; it is not what the paper describes.
     view, render_size, view_extent, car_length:
         The bird's-eye frame (see :mod:`shiv.domains.driving.render` for why the default is
         ``"car_north"``, car-centred and north up; ``"car"`` also turns it with the car,
@@ -93,7 +93,7 @@ class DrivingEnv(ShivEnv):
         road_width: float = 6.0,
         track_points: int = 10,
         speed: float = 1.0,
-        heading_noise_deg: float = 3.0,
+        heading_noise_deg: float = 0.0,
         view: str = "car_north",
         render_size: int = 250,
         view_extent: float = 30.0,

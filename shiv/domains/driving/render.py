@@ -6,15 +6,41 @@ Three views are offered (the paper only says "a 2D bird's eye view"):
   centred on the car, north up, the car drawn with its heading. The road near the car is
   always in the frame at a readable scale, while the car's heading relative to the road
   must be read off the drawn car's orientation and the road's, and the same situation looks
-  different on every edge. A linear SVM on HOG learns it, but two laps of demonstrations
-  leave it crashing several times as often as the supervisor, which DAgger then fixes:
-  the premise of the paper's Fig. 3.
+  different on every edge: a policy trained on half a lap of demonstrations has not seen
+  the other edges' directions and crashes often there, which DAgger then fixes, the premise
+  of the paper's Fig. 3.
 - ``"car"``: the same window rotated so that the car always points up (placed at
   ``car_position``). The steering decision then depends on fixed image regions and
-  gradient orientations only; a linear SVM cloned from D0 already drives as well as the
-  supervisor, leaving nothing for DAgger to improve.
+  gradient orientations only, the same on every edge: a linear SVM cloned from D0 already
+  drives almost as well as it ever will, leaving little for DAgger to improve.
 - ``"track"``: the whole track with the car drawn on it. The car is then a few pixels in
   the 125x125 frame, too little for a linear model on HOG.
+
+DAgger-only calibration of the noiseless car (``benchmarks/driving_calibration.py``,
+development tracks 5000-5007, linear SVM C = 0.01, 6 iterations of 700 frames; C_base: the
+D0 policy's mean crashes, C_sup: the supervisor's, norm: (C_base - C) / (C_base - C_sup) of
+the track means at iteration 6):
+
+=========================================  ======  =====  =====
+setting                                    C_base  C_sup  norm
+=========================================  ======  =====  =====
+car_north, 30 units, D0 1200 frames          8.4   1.25   0.51
+car, 30 units, D0 1200                       4.8   1.25   0.21
+track, D0 1200                               6.8   1.25   0.02
+car, 15 units, D0 1200                       3.9   1.25   0.10
+car, 10 units, D0 1200                       4.1   1.25   0.52
+car_north, 15 units, D0 1200                17.4   1.25   0.82
+car, 30 units, D0 300                        4.9   1.25   0.17
+car_north, 30 units, D0 150                 25.0   1.25   0.85
+car_north, 30 units, D0 300 (default)       30.4   1.25   0.89
+=========================================  ======  =====  =====
+
+On 20 tracks (5000-5019) the default gives C_base 27.8 +- 4.9, C_sup 1.10 +- 0.14 and
+0.87 +- 0.03 at iteration 6 (D0 of 1200 frames: C_base 11.7 +- 1.9, 0.69 +- 0.07). The
+15-unit car_north row owes its C_base to one track (SE 10.6). With D0 300, zooming (20 or
+40 units), a car twice as long, a thin line along the heading (tried, not kept), rendering
+at 500 pixels or a HOG of 16-pixel blocks did not do better; in every car-centred setting
+DAgger's policy ends at 3-5 crashes a roll-out.
 
 The road map is drawn once per track; a car-centred frame is one ``cv2.warpAffine`` of it.
 Arrays hold RGB channels.

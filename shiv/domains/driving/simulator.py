@@ -50,9 +50,8 @@ class CarSimulator:
         Heading change of each discrete action.
     heading_noise_deg:
         Standard deviation (degrees) of a Gaussian disturbance added to the heading every
-        frame (wind, wheel slip). 0 gives the paper's noiseless dynamics; a little noise
-        makes a policy that stops steering drift off the road on the straights too, not
-        only at the corners.
+        frame (wind, wheel slip). 0 (the default) gives the paper's noiseless dynamics;
+        noise is an option (a car that stops steering then drifts off the straights too).
     respawn_advance:
         How far along the centre line past the exit point the car is put back after a
         crash (world units), so it resumes "nearby" rather than exactly where it failed.

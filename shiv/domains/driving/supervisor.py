@@ -7,10 +7,10 @@ every sequence of ``depth`` steering actions (3**depth leaves, vectorised, geome
 rendering), then continues each leaf straight ahead for ``coast`` more frames, and scores it
 by the arc length gained along the track minus a penalty on the distance from the centre
 line, with a large penalty for leaving the road. Its first action is returned. It plans on
-the noiseless dynamics; with a short horizon (default 2 frames) and the simulator's heading
-disturbance it drifts to the road's edge and cannot always recover, so it crashes now and
-then, like the paper's supervisor (5.9 crashes a lap; ours ~1.3 with the defaults, see
-``benchmarks/driving_supervisor.py``).
+the noiseless dynamics (the simulator's, by default). With a short horizon (default 2
+frames) it sees a sharp corner too late now and then and crashes, like the paper's
+supervisor (5.9 crashes a lap; ours ~1.25 in a 700-frame roll-out, about 1.2 laps, on
+development tracks 5000-5007, see ``benchmarks/driving_calibration.py``).
 """
 
 from __future__ import annotations
