@@ -9,6 +9,7 @@ defaults:
   - scale: paper
   - _self_
   - sweep: none           # after _self_: a sweep's hydra.sweep.dir and settings win
+  - supervisor: scripted  # after _self_: supervisor=human's fixed run directory wins
 
 seed: 0
 
@@ -38,6 +39,9 @@ hydra:
                (random: the control; give method.rate, method.counts or method.match_dir)
       policy   kernel_ridge | linear_svm | gram_linear_svm   (each domain picks its own)
       scale    paper (default) | quick                  quick: seconds, for smoke tests
+      supervisor  scripted (default) | human           who labels the flagged states: a program,
+               or you in a window (driving and grasping only: the needle stays scripted;
+               needs pip install -e '.[human]'); demonstrator=human: you also give D0
       sweep    none | fig3_driving | fig4_grasping | fig5_needle | fig6_query_selection |
                table1_sigma_sensitivity                 a paper artifact, with -m
       hydra/launcher   basic | joblib | ray | submitit_local | submitit_slurm   (with -m)
@@ -46,6 +50,7 @@ hydra:
         shiv-run domain=driving method=shiv
         shiv-run domain=grasping method=dagger scale=quick seed=3
         shiv-run domain=needle method.eps=quantile:0.9
+        shiv-run domain=driving method=shiv supervisor=human scale=quick   (you label)
         shiv-run -m sweep=fig5_needle hydra/launcher=joblib
 
       The composed config (override any key, e.g. method.sigma=4):

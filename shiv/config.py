@@ -177,6 +177,32 @@ class QuerySelectionConfig:
 
 EXPERIMENTS = ("learn", "query_selection")
 
+#: Who labels and who demonstrates: a program, or a person at the window (shiv.human).
+ORACLES = ("scripted", "human")
+HUMAN_DOMAINS = ("driving", "grasping")
+
+
+@dataclass
+class SupervisorConfig:
+    """Who labels the flagged states (``supervisor=scripted`` or ``human``) and the window.
+
+    ``human``: a person in a pygame window (driving and grasping; the needle task keeps its
+    scripted supervisor). ``replay_frames`` roll-out frames before each state are replayed at
+    ``replay_fps``; a human demonstration (``demonstrator=human``) runs at ``demo_fps``
+    controls a second. ``person: scripted`` lets a program press the keys (tests, headless
+    runs), with ``person_input`` keys or gamepad and ``person_delay_s`` its mean delay;
+    ``screenshot``: a PNG path to save the window at the 20th state shown.
+    """
+
+    name: str = "scripted"
+    replay_frames: int = 10
+    replay_fps: float = 10.0
+    demo_fps: float = 10.0
+    person: str | None = None
+    person_input: str = "keys"
+    person_delay_s: float = 0.3
+    screenshot: str | None = None
+
 
 @dataclass
 class RunConfig:
@@ -189,6 +215,8 @@ class RunConfig:
     sweep: Any = None
     experiment: str = "learn"
     query_selection: QuerySelectionConfig = field(default_factory=QuerySelectionConfig)
+    supervisor: SupervisorConfig = field(default_factory=SupervisorConfig)
+    demonstrator: str = "scripted"
     seed: int = 0
     iterations: int = SI("${scale.iterations}")
     horizon: int = SI("${scale.horizon}")
@@ -218,6 +246,7 @@ def register_configs() -> None:
     cs.store(group="schema/domain", name="domain", node=DomainConfig)
     cs.store(group="schema/policy", name="policy", node=PolicyConfig)
     cs.store(group="schema/scale", name="scale", node=ScaleConfig)
+    cs.store(group="schema/supervisor", name="supervisor", node=SupervisorConfig)
     for name, schema in METHOD_SCHEMAS.items():
         cs.store(group="schema/method", name=name, node=schema)
 
@@ -265,6 +294,63 @@ def _check_finite(node: Any, prefix: str) -> None:
             _require(math.isfinite(value), name, value, "a finite number")
 
 
+def _validate_oracles(cfg: DictConfig) -> None:
+    """supervisor=human / demonstrator=human: a domain a person can do, and a window here."""
+    sup = cfg.supervisor
+    _require(sup.name in ORACLES, "supervisor", sup.name, f"one of {ORACLES}")
+    _require(cfg.demonstrator in ORACLES, "demonstrator", cfg.demonstrator, f"one of {ORACLES}")
+    _require(
+        isinstance(sup.replay_frames, int) and sup.replay_frames >= 0,
+        "supervisor.replay_frames",
+        sup.replay_frames,
+        "an integer >= 0",
+    )
+    for key in ("replay_fps", "demo_fps"):
+        _require(_finite(sup[key]) and sup[key] > 0, f"supervisor.{key}", sup[key], "a rate > 0")
+    _require(
+        sup.person in (None, "scripted"), "supervisor.person", sup.person, "null or 'scripted'"
+    )
+    _require(
+        sup.person_input in ("keys", "gamepad"),
+        "supervisor.person_input",
+        sup.person_input,
+        "'keys' or 'gamepad'",
+    )
+    _require(
+        _finite(sup.person_delay_s) and sup.person_delay_s >= 0,
+        "supervisor.person_delay_s",
+        sup.person_delay_s,
+        "seconds >= 0",
+    )
+    humans = [k for k in ("supervisor", "demonstrator") if _oracle_name(cfg, k) == "human"]
+    if not humans:
+        return
+    who = humans[0]
+    _require(
+        cfg.domain.name in HUMAN_DOMAINS,
+        who,
+        "human",
+        f"a person can supervise and demonstrate driving and grasping only; domain="
+        f"{cfg.domain.name} keeps its scripted supervisor and demonstrator (choose "
+        f"domain=driving or grasping, or {who}=scripted)",
+    )
+    _require(
+        cfg.experiment == "learn",
+        who,
+        "human",
+        f"experiment={cfg.experiment} scores a single roll-out with the scripted supervisor "
+        "(use experiment=learn)",
+    )
+    from shiv.human import availability_problem
+
+    if (problem := availability_problem()) is not None:
+        raise ConfigError(f"{who}=human: {problem}")
+
+
+def _oracle_name(cfg: DictConfig, key: str) -> str:
+    return cfg.supervisor.name if key == "supervisor" else cfg.demonstrator
+
+
 def validate(cfg: DictConfig) -> None:
     """Check value ranges the schemas' types cannot express; raise :class:`ConfigError`.
 
@@ -296,6 +382,7 @@ def validate(cfg: DictConfig) -> None:
     for key in ("sigma", "sigma_r"):
         _require(cfg.domain[key] > 0, f"domain.{key}", cfg.domain[key], "a bandwidth > 0")
     _require(cfg.experiment in EXPERIMENTS, "experiment", cfg.experiment, f"one of {EXPERIMENTS}")
+    _validate_oracles(cfg)
     for name in cfg.query_selection.methods:
         _require(
             name in METHOD_SCHEMAS and name != "random",

@@ -23,7 +23,7 @@ from shiv.policies import fit_policy
 from shiv.rollout import Trajectory, policy_controller, rollout
 from shiv.seeding import derive_seed
 from shiv.selectors.losses import surrogate_loss
-from shiv.supervisor import Supervisor, stack_controls
+from shiv.supervisor import LabelRequest, Supervisor, stack_controls
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +35,10 @@ class IterationResult:
     ``n_queried`` is the number of states asked at this iteration (0 at the last, which is
     evaluated only), ``flags`` the share of the roll-out's states flagged for each of the
     selector's ``flag_reasons`` (they sum to ``query_rate``; empty when nothing was scored),
-    ``diagnostics`` what the selector's fit chose (e.g. SHIV's eps and |D_r|).
+    ``diagnostics`` what the selector's fit chose (e.g. SHIV's eps and |D_r|),
+    ``labelling_s`` a person's seconds on this iteration's queries (0 for the scripted
+    supervisor: its compute time is ``timings["supervisor"]``), ``n_skipped`` how many of
+    them the person skipped (they are not in D).
     """
 
     iteration: int
@@ -50,6 +53,8 @@ class IterationResult:
     n_queried: int = 0
     flags: dict[str, float] = field(default_factory=dict)
     diagnostics: dict[str, float] = field(default_factory=dict)
+    labelling_s: float = 0.0
+    n_skipped: int = 0
 
 
 def explain(selector: Any, X: np.ndarray) -> dict[str, np.ndarray]:
@@ -77,7 +82,11 @@ class _Stopwatch:
 
 
 class OnlineLearner:
-    """Runs ``iterations`` rounds of Step 1 and Step 2 from D0 (paper Sec. V)."""
+    """Runs ``iterations`` rounds of Step 1 and Step 2 from D0 (paper Sec. V).
+
+    ``supervisor`` labels the flagged states (default: the scripted
+    :class:`~shiv.supervisor.Supervisor` of ``env``; ``supervisor=human`` gives a person's).
+    """
 
     def __init__(
         self,
@@ -91,6 +100,7 @@ class OnlineLearner:
         stop_cost: float | None = None,
         progress: bool = True,
         description: str = "iterations",
+        supervisor: Any = None,
     ) -> None:
         self.env = env
         self.estimator = estimator
@@ -101,10 +111,11 @@ class OnlineLearner:
         self.stop_cost = stop_cost
         self.progress = progress
         self.description = description
+        self.supervisor = supervisor
 
     def learn(self, X0: np.ndarray, U0: np.ndarray) -> list[IterationResult]:
         """Learn from the demonstrations (X0, U0); one result per iteration 0..iterations."""
-        supervisor = Supervisor(self.env)
+        supervisor = self.supervisor if self.supervisor is not None else Supervisor(self.env)
         X, U = np.asarray(X0, dtype=np.float64), np.asarray(U0)
         results: list[IterationResult] = []
         bar = tqdm(
@@ -135,6 +146,7 @@ class OnlineLearner:
             flags: dict[str, float] = {}
             diagnostics: dict[str, float] = {}
             picked = np.empty(0, dtype=int)
+            labelling_s, n_skipped = 0.0, 0
             if not done:
                 with clock("selector_fit"):
                     self.selector.fit(X, U, policy)
@@ -147,9 +159,17 @@ class OnlineLearner:
                 picked = np.flatnonzero(risky)
                 if picked.size:
                     with clock("supervisor"):
-                        labels = supervisor.label([trajectory.snapshots[i] for i in picked])
-                    X = np.vstack([X, trajectory.features[picked]])
-                    U = np.concatenate([U, stack_controls(labels).reshape(-1, *U.shape[1:])])
+                        labels = supervisor.label(
+                            [trajectory.snapshots[i] for i in picked],
+                            LabelRequest(k, picked, trajectory),
+                        )
+                    labelling_s = float(supervisor.last_seconds)
+                    given = [j for j, label in enumerate(labels) if label is not None]
+                    n_skipped = len(labels) - len(given)
+                    if given:
+                        X = np.vstack([X, trajectory.features[picked[given]]])
+                        controls = stack_controls([labels[j] for j in given])
+                        U = np.concatenate([U, controls.reshape(-1, *U.shape[1:])])
             results.append(
                 IterationResult(
                     iteration=k,
@@ -164,6 +184,8 @@ class OnlineLearner:
                     n_queried=int(picked.size),
                     flags=flags,
                     diagnostics=diagnostics,
+                    labelling_s=labelling_s,
+                    n_skipped=n_skipped,
                 )
             )
             bar.set_postfix(cost=f"{trajectory.cost:.3g}", labeled=labeled_before)

@@ -31,7 +31,7 @@ from shiv.run_identity import (
     write_manifest,
 )
 from shiv.seeding import derive_seed
-from shiv.supervisor import stack_controls
+from shiv.supervisor import build_oracles, stack_controls
 
 log = logging.getLogger(__name__)
 
@@ -142,6 +142,14 @@ def parameter_columns(cfg: DictConfig) -> dict[str, Any]:
 #: The picture of cost against labels each run draws from its own results.csv.
 RUN_PICTURE = "cost_vs_labels.png"
 
+#: The supervisor's burden in results.csv: ``time_labelling_s`` is a person's seconds
+#: labelling iteration k's ``n_queried`` states in the window (supervisor=human, summed over
+#: the sessions of a resumed run); 0 for the scripted supervisor, whose labels cost nobody's
+#: time (its compute time is ``time_supervisor_s``). ``time_labelling_cum_s`` is the seconds
+#: behind ``states_labeled`` (the sum over the iterations before k): plot cost against it as
+#: against ``states_labeled``. ``time_demonstration_s``: a person's seconds giving D0
+#: (demonstrator=human), else 0.
+
 #: Diagnostic columns every results.csv has (NaN where the selector does not define them).
 DIAGNOSTIC_COLUMNS = ("eps", "d_r_size", "d_r_fraction")
 
@@ -185,8 +193,15 @@ def resolve_matched_counts(cfg: DictConfig) -> DictConfig:
     return cfg
 
 
-def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
-    """Run one experiment described by ``cfg``; return (and save) its per-iteration results."""
+def run(
+    cfg: DictConfig, output_dir: str | Path | None = None, *, person: Any = None
+) -> pd.DataFrame:
+    """Run one experiment described by ``cfg``; return (and save) its per-iteration results.
+
+    With ``supervisor=human`` (or ``demonstrator=human``) a person labels in a window; their
+    labels are kept in the run directory, so an interrupted run resumes when called again.
+    ``person`` stands in for the person (tests: :class:`shiv.human.person.ScriptedPerson`).
+    """
     out = Path(output_dir if output_dir is not None else cfg.output_dir)
     cfg = resolve_matched_counts(cfg)
     fingerprint = config_fingerprint(cfg)
@@ -200,21 +215,33 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
     seed = int(cfg.seed)
     started = time.perf_counter()
     env = build_env(cfg)
-    X0, U0 = collect_demonstrations(env, cfg.demo_episodes, cfg.demo_horizon, seed)
-    c_sup = supervisor_cost(env, cfg.domain.supervisor_episodes, cfg.horizon, seed)
-    selector = build_selector(cfg, env)
-    learner = OnlineLearner(
-        env,
-        build_policy(cfg),
-        selector,
-        iterations=int(cfg.iterations),
-        horizon=int(cfg.horizon),
-        seed=seed,
-        stop_cost=cfg.domain.stop_cost,
-        progress=bool(cfg.progress),
-        description=f"{cfg.domain.name}/{cfg.method.name} seed {seed}",
-    )
-    history = learner.learn(X0, U0)
+    supervisor, demonstrator = build_oracles(cfg, env, out, fingerprint, person)
+    try:
+        if demonstrator is None:
+            X0, U0 = collect_demonstrations(env, cfg.demo_episodes, cfg.demo_horizon, seed)
+            demo_s = 0.0
+        else:
+            X0, U0 = demonstrator.collect(env, cfg.demo_episodes, cfg.demo_horizon, seed)
+            demo_s = demonstrator.seconds
+        c_sup = supervisor_cost(env, cfg.domain.supervisor_episodes, cfg.horizon, seed)
+        selector = build_selector(cfg, env)
+        learner = OnlineLearner(
+            env,
+            build_policy(cfg),
+            selector,
+            iterations=int(cfg.iterations),
+            horizon=int(cfg.horizon),
+            seed=seed,
+            stop_cost=cfg.domain.stop_cost,
+            progress=bool(cfg.progress),
+            description=f"{cfg.domain.name}/{cfg.method.name} seed {seed}",
+            supervisor=supervisor,
+        )
+        history = learner.learn(X0, U0)
+    finally:
+        supervisor.close()
+        if demonstrator is not None:
+            demonstrator.close()
     log.info("run finished in %.1f s; results in %s", time.perf_counter() - started, out.resolve())
     if len(history) == 1 and cfg.domain.stop_cost is not None:
         log.info(
@@ -225,6 +252,7 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
         )
 
     params = parameter_columns(cfg)
+    labelling_before = np.concatenate([[0.0], np.cumsum([h.labelling_s for h in history])])
     rows = [
         {
             "domain": cfg.domain.name,
@@ -241,6 +269,7 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
             "train_error": h.train_error,
             "query_rate": h.query_rate,
             "n_queried": h.n_queried,
+            "n_skipped": h.n_skipped,
             **{
                 f"flag_{reason}": h.flags.get(reason, float("nan"))
                 for reason in getattr(selector, "flag_reasons", ("risky",))
@@ -251,10 +280,13 @@ def run(cfg: DictConfig, output_dir: str | Path | None = None) -> pd.DataFrame:
             "observation_dim": int(np.prod(env.observation_space.shape)),
             "wall_time_s": h.wall_time_s,
             **{f"time_{phase}_s": seconds for phase, seconds in h.timings.items()},
+            "time_labelling_s": h.labelling_s,
+            "time_labelling_cum_s": labelling_before[i],
+            "time_demonstration_s": demo_s,
             "config_hash": fingerprint,
             **params,
         }
-        for h in history
+        for i, h in enumerate(history)
     ]
     results = pd.DataFrame(rows)
     csv_path = write_csv_atomic(results, out / RESULTS_FILE)

@@ -1,0 +1,35 @@
+"""A person as the supervisor or demonstrator (``supervisor=human``, ``demonstrator=human``).
+
+Needs the optional extra ``human`` (pygame-ce) and a display (or ``SDL_VIDEODRIVER=dummy``
+for a headless window that only a scripted person can use). Importing this package does not
+import pygame; :func:`availability_problem` says, in one line, what is missing.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+
+INSTALL = "pip install -e '.[human]'"
+
+
+def availability_problem() -> str | None:
+    """None if a labelling window can open here, else one line saying what to do."""
+    if importlib.util.find_spec("pygame") is None:
+        return (
+            "a person as supervisor or demonstrator needs pygame-ce, the optional extra "
+            f"'human': install it with {INSTALL} (or choose supervisor=scripted)"
+        )
+    if os.environ.get("SDL_VIDEODRIVER"):
+        return None
+    if sys.platform.startswith(("linux", "freebsd", "openbsd", "netbsd")) and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        return (
+            "a person as supervisor or demonstrator needs a display, and neither DISPLAY nor "
+            "WAYLAND_DISPLAY is set: run on a desktop, run headless with SDL_VIDEODRIVER=dummy "
+            "(a scripted person then presses the keys: supervisor.person=scripted), or choose "
+            "supervisor=scripted"
+        )
+    return None
