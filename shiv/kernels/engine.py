@@ -13,19 +13,36 @@ only the new rows.
 
 from __future__ import annotations
 
+import logging
+import numbers
 import warnings
 from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 
-from shiv.kernels.standardise import fit_standardisation, standardise
+from shiv.kernels.approx import ApproxQuery, NystroemStore, _row_hashes
+from shiv.kernels.standardise import (
+    fit_standardisation,
+    fit_standardisation_chunked,
+    standardise,
+)
+
+log = logging.getLogger(__name__)
 
 _ALLOWED_DTYPES = (np.dtype(np.float64), np.dtype(np.float32))
 _PREFIX_CHECK_CHUNK = 512
 _MIN_HEADROOM = 4096
 _GROWTH = 1.5
 _STANDARDISE_MODES = ("refit", "frozen")
+#: ``approx``: the exact n x n path, the Nystroem path, or exact up to ``approx_threshold``.
+APPROX_MODES = ("none", "nystroem", "auto")
+#: Landmarks of the Nystroem path (BENCHMARKS.md "Approximate kernels": agreement per m).
+DEFAULT_N_COMPONENTS = 500
+#: ``approx="auto"`` holds D exactly up to this many rows (BENCHMARKS.md: where the exact
+#: path stops being both faster and within ~2 GB); the paper's largest D is 5,500.
+DEFAULT_APPROX_THRESHOLD = 8000
+_FINITE_CHECK_CHUNK = 8192
 
 
 class KernelEngineReset(UserWarning):
@@ -196,8 +213,18 @@ class KernelEngine:
         min_scale: float | np.ndarray = 0.0,
         feature_weights: np.ndarray | None = None,
         standardise: str = "refit",
+        approx: str = "auto",
+        n_components: int = DEFAULT_N_COMPONENTS,
+        approx_seed: int = 0,
+        approx_threshold: int = DEFAULT_APPROX_THRESHOLD,
     ) -> None:
         self.standardise = standardise
+        self.approx = approx
+        self.n_components = n_components
+        self.approx_seed = approx_seed
+        self.approx_threshold = approx_threshold
+        self._store: NystroemStore | None = None
+        self._last_query: tuple[tuple, ApproxQuery] | None = None
         self.dtype = dtype
         self.query_cache_rows = query_cache_rows
         self.min_scale = min_scale
@@ -208,36 +235,54 @@ class KernelEngine:
     def __repr__(self) -> str:
         return (
             f"KernelEngine(standardise={self.standardise!r}, dtype={self.dtype!r}, "
-            f"query_cache_rows={self.query_cache_rows}, min_scale={self.min_scale}) "
-            f"holding {self.n_rows} rows"
+            f"query_cache_rows={self.query_cache_rows}, min_scale={self.min_scale}, "
+            f"approx={self.approx!r}) holding {self.n_rows} rows"
+            + (" (Nystroem)" if self.approximate_ else "")
         )
+
+    @property
+    def approximate_(self) -> bool:
+        """Whether the engine holds D on the Nystroem path (no n x n matrix)."""
+        return self._store is not None
+
+    @property
+    def store_(self) -> NystroemStore:
+        """The Nystroem path's landmarks, distances to them and feature maps."""
+        if self._store is None:
+            raise RuntimeError("KernelEngine holds D exactly; there is no Nystroem store")
+        return self._store
 
     @property
     def n_rows(self) -> int:
         """Number of rows of D held."""
+        if self._store is not None:
+            return self._store.n
         return 0 if self._Z is None else self._Z.shape[0]
 
     @property
     def n_features(self) -> int | None:
         """Feature dimension of the held rows (None before the first fit)."""
+        if self._store is not None:
+            return self._store.landmarks.shape[1]
         return None if self._Z is None else self._Z.shape[1]
 
     @property
     def mean_(self) -> np.ndarray:
         """Per-dimension centre of the held rows (distances do not depend on it)."""
         self._require_fitted()
-        return self._mean
+        return self._store.mean if self._store is not None else self._mean
 
     @property
     def scale_(self) -> np.ndarray:
         """Per-dimension scale of the held rows (``refit``: of the last fit that changed it)."""
         self._require_fitted()
-        return self._scale
+        return self._store.scale if self._store is not None else self._scale
 
     @property
     def sqdist_(self) -> np.ndarray:
         """Read-only view of the squared distances between all held rows (n x n)."""
         self._require_fitted()
+        self._require_exact("sqdist_")
         view = self._D2.view()
         view.flags.writeable = False
         return view
@@ -245,6 +290,8 @@ class KernelEngine:
     @property
     def nbytes(self) -> int:
         """Bytes held by the cache (rows, norms, distances, query cache)."""
+        if self._store is not None:
+            return self._store.nbytes
         if self._Z is None:
             return 0
         cached = sum(
@@ -257,12 +304,20 @@ class KernelEngine:
         """Standardise ``X`` with the engine's current mean and scale, in the engine dtype."""
         self._require_fitted()
         X = self._check_rows(X, "X")
-        return standardise(X, self._mean, self._scale, self._np_dtype)
+        return standardise(X, self.mean_, self.scale_, self._np_dtype)
 
     def fit(self, X: np.ndarray) -> KernelEngine:
         """Make the engine hold ``X`` (n, d) as its leading rows; see the class docstring."""
         self._np_dtype = self._check_params()
         X = self._as_2d(X, "X")
+        if self._use_approx(X):
+            self._fit_approx(X)
+            return self
+        if self._store is not None:
+            self._warn_reset(X)
+            self._store = None
+            self._start_over(X, warn=False)
+            return self
         if self._Z is None:
             self._start_over(X, warn=False)
             return self
@@ -285,6 +340,7 @@ class KernelEngine:
         costs only hashing it, and after D grew only the new columns are computed.
         """
         self._require_fitted()
+        self._require_exact("query_sqdist")
         Zq = self.transform(X)
         sq_q = _squared_norms(Zq)
         key = _row_keys(Zq)
@@ -304,6 +360,125 @@ class KernelEngine:
         view = sqdist[:, : self.n_rows]
         view.flags.writeable = False
         return view
+
+    def query(self, X: np.ndarray) -> np.ndarray | ApproxQuery:
+        """What a selector scores ``X`` with: :meth:`query_sqdist` on the exact path, an
+        :class:`~shiv.kernels.approx.ApproxQuery` (distances to the landmarks, features
+        per sigma) on the Nystroem path. The last Nystroem batch is kept, so several
+        selectors scoring one roll-out share it."""
+        self._require_fitted()
+        if self._store is None:
+            return self.query_sqdist(X)
+        X = self._check_rows(X, "X")
+        key = (self.generation_, self.n_rows, tuple(_row_hashes(X, 0, X.shape[0])))
+        if self._last_query is not None and self._last_query[0] == key:
+            self.stats_["query_rows_reused"] += X.shape[0]
+            return self._last_query[1]
+        batch = self._store.query(X, self.generation_)
+        self.stats_["query_rows_computed"] += X.shape[0]
+        self._last_query = (key, batch)
+        return batch
+
+    def features(self, sigma: float, rows: np.ndarray | None = None) -> np.ndarray:
+        """Nystroem features (k, m) of held rows ``rows`` (all if None) for bandwidth sigma."""
+        self._require_fitted()
+        return self.store_.features(sigma, None if rows is None else np.asarray(rows))
+
+    def standardised_rows(self, rows: np.ndarray) -> np.ndarray:
+        """Nystroem path: the standardised rows ``rows`` of the ``X`` of the last fit.
+
+        The engine keeps a reference to that ``X`` (no copy; the caller holds D anyway) so
+        that small level sets can be solved exactly; valid until the next fit.
+        """
+        self._require_fitted()
+        return self.store_.standardise(self._X_last[np.asarray(rows)])
+
+    def _use_approx(self, X: np.ndarray) -> bool:
+        if self.approx == "nystroem":
+            return True
+        if self.approx == "none":
+            return False
+        if X.shape[0] > self.approx_threshold:
+            return True
+        # a prefix of approximately held data stays on the Nystroem path
+        return (
+            self._store is not None
+            and X.shape[1] == self.n_features
+            and self._store.holds_prefix(X)
+        )
+
+    def _warn_reset(self, X: np.ndarray) -> None:
+        warnings.warn(
+            f"KernelEngine was fitted on {X.shape[0]} rows that do not extend the "
+            f"{self.n_rows} rows it holds; recomputing from scratch with new "
+            "standardisation (selectors fitted before must be refitted)",
+            KernelEngineReset,
+            stacklevel=4,
+        )
+
+    def _new_store(self, X: np.ndarray) -> None:
+        self._store = NystroemStore(self.n_components, self.approx_seed, self._np_dtype)
+        self._restart_store(X, *self._chunked_stats(X))
+
+    def _chunked_stats(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return fit_standardisation_chunked(X, self.min_scale, self.feature_weights)
+
+    def _restart_store(self, X: np.ndarray, mean: np.ndarray, scale: np.ndarray) -> None:
+        had_rows = self._store.n > 0
+        self._store.restart(X, mean, scale)
+        self.generation_ += 1
+        self._last_query = None
+        self.stats_["train_rows_computed"] += X.shape[0]
+        if had_rows:
+            self.stats_["rescales"] += 1
+
+    def _fit_approx(self, X: np.ndarray) -> None:
+        """The Nystroem path of :meth:`fit`: the same growth and standardisation rules."""
+        self._X_last = X
+        store = self._store
+        if store is None:
+            held_exact = self._Z is not None
+            continues = held_exact and X.shape[1] == self._Z.shape[1] and self._holds_prefix(X)
+            if held_exact and not continues:
+                self._warn_reset(X)
+            if self.approx == "auto":
+                log.info(
+                    "KernelEngine: D has %d rows > approx_threshold=%d: switching from the "
+                    "exact kernel path to the Nystroem approximation (%d components, seed %d)",
+                    X.shape[0],
+                    self.approx_threshold,
+                    self.n_components,
+                    self.approx_seed,
+                )
+            stats = self.stats_
+            self._clear()
+            self.stats_ = stats
+            self._new_store(X)
+            return
+        if X.shape[1] != self.n_features or not store.holds_prefix(X):
+            self._warn_reset(X)
+            self._new_store(X)
+            return
+        n = X.shape[0]
+        if self.standardise == "refit" and n != store.n:
+            mean, scale = self._chunked_stats(X)
+            if not np.array_equal(scale, store.scale):
+                self._restart_store(X, mean, scale)
+                return
+        if n > store.n:
+            if store.needs_new_landmarks(n):
+                self._restart_store(X, store.mean, store.scale)
+            else:
+                self.stats_["train_rows_computed"] += n - store.n
+                store.append(X)
+                self._last_query = None
+
+    def _require_exact(self, what: str) -> None:
+        if self._store is not None:
+            raise RuntimeError(
+                f"KernelEngine.{what} exists on the exact path only; this engine holds "
+                f"{self.n_rows} rows on the Nystroem path (approx={self.approx!r}); use query()"
+            )
 
     def _check_params(self) -> np.dtype:
         try:
@@ -325,6 +500,12 @@ class KernelEngine:
             or cache_rows < 0
         ):
             raise ValueError(f"query_cache_rows={cache_rows!r} must be an integer >= 0")
+        if not isinstance(self.approx, str) or self.approx not in APPROX_MODES:
+            raise ValueError(f"approx={self.approx!r} is not allowed; use one of {APPROX_MODES}")
+        for name, low in (("n_components", 1), ("approx_threshold", 0), ("approx_seed", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
+                raise ValueError(f"{name}={value!r} must be an integer >= {low}")
         return dtype
 
     @property
@@ -479,15 +660,15 @@ class KernelEngine:
         return sum(len(batch.row_keys) for batch in self._cache.values())
 
     def _require_fitted(self) -> None:
-        if self._Z is None:
+        if self._Z is None and self._store is None:
             raise RuntimeError("KernelEngine holds no data yet; call fit(X) first")
 
     def _check_rows(self, X: np.ndarray, name: str) -> np.ndarray:
         X = self._as_2d(X, name)
-        if X.shape[1] != self._Z.shape[1]:
+        if X.shape[1] != self.n_features:
             raise ValueError(
                 f"{name} has {X.shape[1]} features but the engine holds rows with "
-                f"{self._Z.shape[1]} features"
+                f"{self.n_features} features"
             )
         return X
 
@@ -498,6 +679,7 @@ class KernelEngine:
             raise ValueError(f"{name} must be a non-empty 2-D array (n, d), got shape {X.shape}")
         if not np.issubdtype(X.dtype, np.number) or np.issubdtype(X.dtype, np.complexfloating):
             raise ValueError(f"{name} must hold real numbers, got dtype {X.dtype}")
-        if not np.all(np.isfinite(X)):
-            raise ValueError(f"{name} contains NaN or infinite values")
+        for start in range(0, X.shape[0], _FINITE_CHECK_CHUNK):
+            if not np.all(np.isfinite(X[start : start + _FINITE_CHECK_CHUNK])):
+                raise ValueError(f"{name} contains NaN or infinite values")
         return X

@@ -5,6 +5,10 @@ exp(-D2 / (2 sigma^2)) of some rows of D gives the same model as
 ``OneClassSVM(kernel='rbf', gamma=1 / (2 sigma^2), nu=nu)`` on those standardised rows,
 without libsvm recomputing d-dimensional inner products for every kernel evaluation.
 Scoring uses only the support vectors' columns of the cached query distances.
+
+On an engine holding D on the Nystroem path (``engine.approximate_``), ``fit_level_set``
+returns an :class:`shiv.kernels.approx.ApproxLevelSet` instead: the same nu and band, in
+the explicit feature space (see :mod:`shiv.kernels.approx`).
 """
 
 from __future__ import annotations
@@ -14,6 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 from sklearn.svm import OneClassSVM
 
+from shiv.kernels.approx import (
+    EXACT_MAX_ROWS,
+    ApproxLevelSet,
+    SubsetLevelSet,
+    fit_approx_level_set,
+    fit_subset_level_set,
+)
 from shiv.kernels.engine import KernelEngine, rbf_from_sqdist
 
 DEFAULT_TOL = 1e-3
@@ -65,7 +76,9 @@ class LevelSet:
         return out
 
 
-def fit_level_set(engine: KernelEngine, rows: np.ndarray, sigma: float, nu: float) -> LevelSet:
+def fit_level_set(
+    engine: KernelEngine, rows: np.ndarray, sigma: float, nu: float
+) -> LevelSet | ApproxLevelSet | SubsetLevelSet:
     """Fit ``OneClassSVM(kernel='precomputed', nu=nu, tol=solver_tol(nu, len(rows)))``.
 
     ``rows`` are indices into the engine's held rows (non-empty). With a single row the
@@ -74,10 +87,21 @@ def fit_level_set(engine: KernelEngine, rows: np.ndarray, sigma: float, nu: floa
     With the solver band of :meth:`LevelSet.membership` (|decision| <= tol = 1e-3 * nu) the
     level set is the ball ||z - z_1|| <= sigma * sqrt(-2 ln(1 - 1e-3)) ~ 0.045 sigma around
     the standardised point and nothing is strictly inside.
+
+    On the Nystroem path: at most ``EXACT_MAX_ROWS`` rows are solved exactly on their
+    standardised rows (:func:`shiv.kernels.approx.fit_subset_level_set`); more with
+    :func:`shiv.kernels.approx.fit_approx_level_set` on the rows' Nystroem features, seeded
+    with the engine's ``approx_seed``.
     """
     rows = np.asarray(rows, dtype=np.intp)
     if rows.ndim != 1 or rows.size == 0:
         raise ValueError(f"rows must be a non-empty 1-D index array, got shape {rows.shape}")
+    if engine.approximate_:
+        if rows.size <= EXACT_MAX_ROWS:
+            return fit_subset_level_set(engine.standardised_rows(rows), rows, sigma, nu)
+        return fit_approx_level_set(
+            lambda idx: engine.features(sigma, rows[idx]), rows, sigma, nu, seed=engine.approx_seed
+        )
     tol = solver_tol(nu, rows.size)
     gram = rbf_from_sqdist(engine.sqdist_[np.ix_(rows, rows)], sigma)
     model = OneClassSVM(kernel="precomputed", nu=nu, tol=tol).fit(gram)

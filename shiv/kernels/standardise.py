@@ -74,3 +74,54 @@ def standardise(X: np.ndarray, mean: np.ndarray, scale: np.ndarray, dtype: np.dt
     """
     Z = (np.asarray(X, dtype=np.float64) - mean) / scale
     return np.ascontiguousarray(Z, dtype=dtype)
+
+
+def fit_standardisation_chunked(
+    X: np.ndarray,
+    min_scale: float | np.ndarray = 0.0,
+    feature_weights: np.ndarray | None = None,
+    chunk: int = 4096,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`fit_standardisation` in two passes over row blocks of ``X``.
+
+    The same rule (constant columns, ``min_scale`` floor, ``feature_weights``) without a
+    float64 copy of ``X``: the approximate kernel path uses it so that its memory stays
+    O(n m) plus ``X`` itself (which may be a memory map). Mean and scale equal
+    :func:`fit_standardisation`'s up to rounding (numpy sums pairwise, this sums block by
+    block), so the exact path keeps the one-pass function.
+    """
+    n, d = X.shape
+    root = None
+    if feature_weights is not None:
+        root = np.sqrt(np.asarray(feature_weights, dtype=np.float64))
+        if root.shape != (d,) or not np.all(root > 0):
+            raise ValueError(
+                f"feature_weights must be {d} positive counts, one per column; got "
+                f"shape {root.shape}"
+            )
+    floor = np.asarray(min_scale, dtype=np.float64)
+    if floor.shape not in ((), (d,)) or not np.all(np.isfinite(floor) & (floor >= 0)):
+        raise ValueError(
+            f"min_scale must be a finite number >= 0 or {d} of them, one per column; "
+            f"got {min_scale!r}"
+        )
+
+    def blocks():
+        for start in range(0, n, chunk):
+            B = np.array(X[start : start + chunk], dtype=np.float64)  # a copy: never X
+            yield B if root is None else B / root
+
+    total = np.zeros(d)
+    for B in blocks():
+        total += B.sum(axis=0)
+    mean = total / n
+    ss = np.zeros(d)
+    for B in blocks():
+        B -= mean
+        ss += np.einsum("ij,ij->j", B, B)
+    std = np.sqrt(ss / n)
+    constant = std <= _RELATIVE_CONSTANT_TOL * np.maximum(np.abs(mean), 1.0)
+    scale = np.maximum(np.where(constant, 1.0, std), floor)
+    if root is not None:
+        mean = mean * root
+    return mean, scale

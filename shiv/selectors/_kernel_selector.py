@@ -13,7 +13,9 @@ class KernelSelector(QuerySelector):
 
     With ``engine=None`` the selector creates a private engine at its first fit and keeps
     it for later fits, so refitting on a grown D is still incremental. A shared engine
-    (one per run) lets several selectors reuse each other's distances.
+    (one per run) lets several selectors reuse each other's distances. Whether the engine
+    holds D exactly or on the Nystroem path (``domain.kernel.approx``) is the engine's
+    choice at each fit; the selectors score through :meth:`_query` either way.
     """
 
     uses_kernel_engine = True
@@ -46,3 +48,15 @@ class KernelSelector(QuerySelector):
                 "different data set since this selector was fitted; refit the selector"
             )
         return self.engine_.query_sqdist(X)
+
+    def _query(self, X: np.ndarray):
+        """What the level sets score: squared distances to D (exact path) or the batch's
+        distances to the Nystroem landmarks (:class:`shiv.kernels.approx.ApproxQuery`)."""
+        self._check_fitted("engine_")
+        X = check_states(X, "X", self.n_features_in_)
+        if self.engine_.generation_ != self._engine_generation:
+            raise RuntimeError(
+                f"the KernelEngine shared by this {type(self).__name__} was refitted on a "
+                "different data set since this selector was fitted; refit the selector"
+            )
+        return self.engine_.query(X)

@@ -20,6 +20,10 @@ class MMD(KernelSelector):
     (numpy's linear interpolation) of the training states' own scores, so about
     ``quantile`` of D lies above it (the same spirit as nu = 0.1). Strictly above alpha =
     risky. The policy and the controls are ignored.
+
+    On an engine holding D on the Nystroem path the kernel mean is the explicit mean
+    embedding mu = mean_i phi(x_i): mean_i k(x, x_i) ~ phi(x) . mu and
+    mean_ij k(x_i, x_j) ~ |mu|^2, exact in the feature space; k(x, x) = 1 as before.
     """
 
     flag_reasons = ("novel",)
@@ -38,6 +42,18 @@ class MMD(KernelSelector):
         X, _ = check_training_data(X, U, policy)
         engine = self._fit_engine(X)
         n = X.shape[0]
+        self.mean_embedding_ = None
+        if engine.approximate_:
+            chunks = [np.arange(s, min(s + _ROW_CHUNK, n)) for s in range(0, n, _ROW_CHUNK)]
+            total = sum(engine.features(sigma, rows).sum(axis=0) for rows in chunks)
+            self.mean_embedding_ = total / n
+            self.data_spread_ = float(self.mean_embedding_ @ self.mean_embedding_)
+            dots = np.concatenate(
+                [engine.features(sigma, rows) @ self.mean_embedding_ for rows in chunks]
+            )
+            self.train_scores_ = 1.0 - 2.0 * dots + self.data_spread_
+            self.alpha_ = float(np.quantile(self.train_scores_, 1.0 - quantile))
+            return self
         sqdist = engine.sqdist_
         row_means = np.empty(n)
         for start in range(0, n, _ROW_CHUNK):
@@ -51,6 +67,9 @@ class MMD(KernelSelector):
     def score(self, X: np.ndarray) -> np.ndarray:
         """The squared MMD score (m,) of each state."""
         self._check_fitted("alpha_")
+        if self.mean_embedding_ is not None:
+            phi = self._query(X).features(self.sigma)
+            return 1.0 - 2.0 * (phi @ self.mean_embedding_) + self.data_spread_
         sqdist = self._query_sqdist(X)[:, : self.n_train_]
         return 1.0 - 2.0 * rbf_from_sqdist(sqdist, self.sigma).mean(axis=1) + self.data_spread_
 

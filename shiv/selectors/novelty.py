@@ -36,4 +36,4 @@ class NoveltyOCSVM(KernelSelector):
     def is_risky(self, X: np.ndarray) -> np.ndarray:
         """True where g(x) != 1."""
         self._check_fitted("level_set_")
-        return self.level_set_.membership(self._query_sqdist(X)) != 1
+        return self.level_set_.membership(self._query(X)) != 1

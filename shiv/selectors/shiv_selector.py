@@ -157,8 +157,8 @@ class SHIV(KernelSelector):
     def level_sets(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """g_s(x) and g_r(x) in {1, 0, -1} (int8 arrays); an empty set gives all -1."""
         self._check_fitted("labels_")
-        sqdist = self._query_sqdist(X)
-        outside = np.full(sqdist.shape[0], -1, dtype=np.int8)
+        sqdist = self._query(X)
+        outside = np.full(len(sqdist), -1, dtype=np.int8)
         g_s = outside if self.g_s_ is None else self.g_s_.membership(sqdist)
         g_r = outside.copy() if self.g_r_ is None else self.g_r_.membership(sqdist)
         return g_s, g_r
