@@ -56,6 +56,7 @@ GROUP_DEFAULTS = {
     "method": "shiv",
     "scale": "paper",
     "sweep": "none",
+    "supervisor": "scripted",
 }
 
 

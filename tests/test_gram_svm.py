@@ -144,9 +144,14 @@ def supervisor_states(env: DrivingEnv, seed: int, frames: int) -> tuple[np.ndarr
     return np.asarray(xs, dtype=np.float64), np.asarray(us)
 
 
-def test_as_accurate_as_linear_svc_on_driving_data():
-    """Held-out accuracy on another episode's supervisor states (measured: 0.680 vs 0.657)."""
-    env = DrivingEnv(trial_seed=0)
+def test_as_accurate_as_linear_svc_on_noisy_driving_data():
+    """Held-out accuracy on another episode's supervisor states (measured: 0.680 vs 0.657).
+
+    With the heading noise this was measured with. On the noiseless default car the Gram
+    SVM is clearly less accurate (0.79 vs 0.87 held out on this track), which is one reason
+    it is not the driving default.
+    """
+    env = DrivingEnv(trial_seed=0, heading_noise_deg=3.0)
     X, U = supervisor_states(env, seed=0, frames=600)
     X_test, U_test = supervisor_states(env, seed=1, frames=600)
     gram = GramLinearSVC(C=0.01).fit(X, U)
