@@ -321,7 +321,11 @@ def eps_sentence(table: pd.DataFrame, artifact: str) -> str:
 
     def dr(row: pd.Series) -> str:
         frac = row.get("d_r_fraction")
-        return f", |D_r| / |D| = {_num(frac)}" if _finite(frac) else ""
+        text = (
+            f", final normalised performance {_num(row.get('final_performance'))} with "
+            f"{_num(row.get('labels_shiv'), 0)} labels"
+        )
+        return text + (f", |D_r| / |D| = {_num(frac)}" if _finite(frac) else "")
 
     parts = [
         f"the text's rule (eps = median training error) gives {describe(default)}{dr(default)}"
@@ -333,5 +337,5 @@ def eps_sentence(table: pd.DataFrame, artifact: str) -> str:
     return (
         "Eps, the text against the code: "
         + "; ".join(parts)
-        + " (query reduction at its level, from the ablation table)."
+        + " (query reduction against DAgger at its level; from the ablation table)."
     )
