@@ -61,12 +61,32 @@ DRIVING = (
         "fig3_driving",
         ("domain.env.heading_noise_deg=3",),
         methods=("dagger", "shiv"),
+        paper_seeds=20,
     ),
 )
 #: Driving-domain choices left open by the paper (issue 9 item 3: the view, drawing of car
 #: and road, field of view, HOG geometry, D0's extent). Each becomes an Ablation of
 #: fig3_driving with methods=("dagger", "shiv"), since it changes the domain.
-DRIVING_CHOICES: tuple[Ablation, ...] = ()
+DRIVING_CHOICES: tuple[Ablation, ...] = (
+    Ablation(
+        "driving_d0_two_laps",
+        "D0 of two laps (1,200 frames, the authors' code) instead of the calibrated 300",
+        "fig3_driving",
+        ("domain.demo_horizon=1200",),
+        methods=("dagger", "shiv"),
+        paper_seeds=20,
+        source="authors' code",
+    ),
+    Ablation(
+        "driving_view_heading_up",
+        "frame turned with the car (heading up) instead of north up",
+        "fig3_driving",
+        ("domain.env.view=car",),
+        methods=("dagger", "shiv"),
+        paper_seeds=10,
+        source="a reading of Fig. 1",
+    ),
+)
 STANDARDISATION = tuple(
     Ablation(
         f"{artifact.split('_', 1)[1]}_standardise_frozen",
