@@ -30,8 +30,14 @@ ARTIFACTS: dict[str, Aggregator] = {
 }
 
 
-def aggregate(artifact: str, results_dir: str | Path, out_dir: str | Path) -> pd.DataFrame:
-    """Build ``artifact`` from the runs below ``results_dir`` into ``out_dir``."""
+def aggregate(
+    artifact: str, results_dir: str | Path, out_dir: str | Path, skip_unfinished: bool = False
+) -> pd.DataFrame:
+    """Build ``artifact`` from the runs below ``results_dir`` into ``out_dir``.
+
+    A results file that is not a finished run is an error naming it, unless
+    ``skip_unfinished`` (then it is left out with a warning).
+    """
     if artifact not in ARTIFACTS:
         raise KeyError(f"unknown artifact {artifact!r}; choose one of {sorted(ARTIFACTS)}")
-    return ARTIFACTS[artifact](Path(results_dir), Path(out_dir))
+    return ARTIFACTS[artifact](Path(results_dir), Path(out_dir), skip_unfinished=skip_unfinished)

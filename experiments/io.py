@@ -1,31 +1,75 @@
-"""Finding and reading the results a sweep wrote, wherever its launcher put them."""
+"""Finding and reading the results a sweep wrote, wherever its launcher put them.
+
+A run counts only when it is whole: its ``manifest.json`` (written last, see
+:mod:`shiv.run_identity`) vouches for the bytes and rows of its ``results.csv``. Any other
+results file (no manifest: the run was killed or is still running; bytes that differ:
+truncated or edited; unreadable) is an error naming the file, or, with
+``skip_unfinished=True``, left out with a warning and counted in ``frame.attrs``.
+"""
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import pandas as pd
 
 from shiv.results import RESULTS_FILE
+from shiv.run_identity import read_manifest, why_unfinished
 
 
-def find_results(root: str | Path) -> list[Path]:
-    """Every finished ``results.csv`` below ``root`` (temporary half-written files excluded).
+class UnfinishedRunError(ValueError):
+    """A results file below a sweep that is not a finished, intact run."""
 
-    Results are written through a temporary file and a rename, so a file of this name is
-    always complete; launchers differ only in how deep below the sweep directory it lies.
+
+def find_results(root: str | Path, finished_only: bool = False) -> list[Path]:
+    """Every ``results.csv`` below ``root`` (with ``finished_only``: of finished runs only).
+
+    Launchers differ only in how deep below the sweep directory a run's directory lies.
     """
-    return sorted(p for p in Path(root).rglob(RESULTS_FILE) if p.is_file())
+    paths = sorted(p for p in Path(root).rglob(RESULTS_FILE) if p.is_file())
+    if finished_only:
+        paths = [p for p in paths if why_unfinished(p.parent) is None]
+    return paths
 
 
-def load_results(root: str | Path) -> pd.DataFrame:
-    """All runs below ``root`` concatenated into one tidy frame (one row per iteration)."""
+def load_results(root: str | Path, skip_unfinished: bool = False) -> pd.DataFrame:
+    """All finished runs below ``root`` in one tidy frame (one row per iteration).
+
+    Adds ``run_dir`` and ``ended_by`` (from the manifest: ``iterations``, ``stop_cost`` or
+    ``single_rollout``). ``frame.attrs["skipped_runs"]`` lists the files left out.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise FileNotFoundError(f"{root.resolve()} is not a directory")
     paths = find_results(root)
     if not paths:
-        raise FileNotFoundError(f"no {RESULTS_FILE} found below {Path(root).resolve()}")
-    frames = []
+        raise FileNotFoundError(
+            f"no {RESULTS_FILE} found below {root.resolve()}: not a sweep directory of shiv-run"
+        )
+    frames, skipped = [], []
     for path in paths:
-        frame = pd.read_csv(path)
+        reason = why_unfinished(path.parent)
+        frame = None
+        if reason is None:
+            try:
+                frame = pd.read_csv(path)
+            except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
+                reason = f"{RESULTS_FILE} is unreadable"
+        if reason is not None:
+            if not skip_unfinished:
+                raise UnfinishedRunError(
+                    f"{path} is not a finished run ({reason}); re-run the sweep to recompute "
+                    "it, or skip such runs (shiv-aggregate --skip-unfinished)"
+                )
+            warnings.warn(f"skipping {path}: {reason}", stacklevel=2)
+            skipped.append(str(path))
+            continue
         frame["run_dir"] = str(path.parent)
+        frame["ended_by"] = read_manifest(path.parent)["ended_by"]
         frames.append(frame)
-    return pd.concat(frames, ignore_index=True)
+    if not frames:
+        raise FileNotFoundError(f"no finished run below {root.resolve()} ({len(skipped)} skipped)")
+    results = pd.concat(frames, ignore_index=True)
+    results.attrs["skipped_runs"] = skipped
+    return results

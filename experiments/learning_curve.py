@@ -27,6 +27,7 @@ from shiv.experiments.measures import (  # noqa: E402
     N_BOOT,
     PAPER_THRESHOLDS,
     THRESHOLD_GRID,
+    can_normalise,
     learning_curves,
     random_control_difference,
     reduction_table,
@@ -41,27 +42,72 @@ LEGEND = {"random": "random, as many queries as SHIV"}
 METHOD_ORDER = ["dagger", "shiv", "random"]
 
 
+MARKERS = {"dagger": "o", "shiv": "s", "random": "^"}
+#: Drawn first and widest, so a curve lying on another stays visible around it.
+WIDTHS = {"dagger": 3.0, "shiv": 1.6, "random": 1.4}
+
+
+def scale_note(scale: str) -> str:
+    """A footer for artifacts below paper scale (they support no claim about the paper)."""
+    return (
+        f"scale={scale}: a smoke test, too small to compare with the paper"
+        if scale != "paper"
+        else ""
+    )
+
+
 def plot_learning_curves(curves_csv: Path, reduction_csv: Path, png_path: Path, title: str) -> Path:
-    """Mean normalised performance with standard-error bands, one line per method."""
+    """Mean normalised performance with standard-error bands, one line per method.
+
+    Where C_base - C_sup is too small to normalise by, the raw cost is drawn instead and the
+    title says why. Below paper scale no headline is claimed and a footer names the scale.
+    """
     curves = pd.read_csv(curves_csv)
     reduction = pd.read_csv(reduction_csv)
-    fig, ax = plt.subplots(figsize=(6, 4))
+    scale = str(curves["scale"].iloc[0]) if "scale" in curves else "paper"
+    first = curves[curves["iteration"] == 0]
+    c_base = float(first["cost_mean"].mean())
+    c_sup = float(curves["supervisor_cost_mean"].mean())
+    normalised = can_normalise(c_base, c_sup) and curves["performance_mean"].notna().any()
+    y_col, se_col = (
+        ("performance_mean", "performance_se") if normalised else ("cost_mean", "cost_se")
+    )
+    fig, ax = plt.subplots(figsize=(6, 4.2))
     rank = {m: i for i, m in enumerate(METHOD_ORDER)}
+    n_seeds = int(curves["n_runs"].max())
     for method in sorted(curves["method"].unique(), key=lambda m: (rank.get(m, 99), m)):
         curve = curves[curves["method"] == method].sort_values("iteration")
         x = curve["states_labeled_mean"]
-        y = curve["performance_mean"]
-        se = curve["performance_se"]
+        y = curve[y_col]
+        se = curve[se_col]
         colour = COLOURS.get(str(method))
         ls = "--" if method == "random" else "-"
         name = LEGEND.get(str(method), str(method))
         ax.plot(
-            x, y, marker="o", ms=3, ls=ls, color=colour, label=f"{name} (n={curve['n_runs'].max()})"
+            x,
+            y,
+            marker=MARKERS.get(str(method), "o"),
+            ms=4,
+            ls=ls,
+            lw=WIDTHS.get(str(method), 1.5),
+            color=colour,
+            label=f"{name} (n={curve['n_runs'].max()})",
         )
         ax.fill_between(x, y - se, y + se, color=colour, alpha=0.2, lw=0)
-    ax.axhline(1.0, color="k", ls="--", lw=1, label="supervisor")
+    if normalised:
+        ax.axhline(1.0, color="k", ls="--", lw=1, label="supervisor")
+        ax.set_ylabel("normalised performance")
+    else:
+        ax.axhline(c_sup, color="k", ls="--", lw=1, label="supervisor")
+        ax.set_ylabel("cost of the roll-out (raw)")
     head = reduction.iloc[0]
-    if pd.notna(head["reduction"]):
+    if not normalised:
+        ax.set_title(
+            f"{title}\nraw cost: C_base - C_sup = {c_base - c_sup:.3g} is too small to normalise by"
+        )
+    elif scale != "paper":
+        ax.set_title(f"{title}\n(no headline claimed below paper scale)")
+    elif pd.notna(head["reduction"]):
         ax.set_title(
             f"{title}\nSHIV needs {100 * head['reduction']:.0f} % fewer labels "
             f"to reach {head['threshold']:.2f}"
@@ -70,9 +116,12 @@ def plot_learning_curves(curves_csv: Path, reduction_csv: Path, png_path: Path, 
     else:
         ax.set_title(f"{title}\n(no level above the D0 policy's that both mean curves reach)")
     ax.set_xlabel("states labelled (online queries)")
-    ax.set_ylabel("normalised performance")
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="best", fontsize=8)
+    footer = f"lines: mean over {n_seeds} seeds; bands: +- one standard error"
+    if note := scale_note(scale):
+        footer += f"\n{note}"
+    fig.text(0.01, -0.02, footer, fontsize=7, va="top", ha="left", color="0.3")
     return save_figure_atomic(fig, png_path)
 
 
@@ -103,14 +152,17 @@ def make_learning_curve(
     artifact: str,
     title: str,
     n_boot: int = N_BOOT,
+    skip_unfinished: bool = False,
 ) -> pd.DataFrame:
     """Aggregate a DAgger-vs-SHIV(-vs-random) sweep into the artifact's CSVs and PNGs.
 
     Returns the reduction table (headline first, then the paper's thresholds).
     """
     out = Path(out_dir)
-    frame = load_results(results_root)
+    frame = load_results(results_root, skip_unfinished)
     curves = learning_curves(frame)
+    if "scale" in frame:
+        curves["scale"] = ",".join(sorted(frame["scale"].astype(str).unique()))
     curves_csv = write_csv_atomic(curves, out / f"{artifact}.csv")
     reduction = reduction_table(frame, THRESHOLDS, n_boot=n_boot)
     reduction_csv = write_csv_atomic(reduction, out / f"{artifact}_reduction.csv")

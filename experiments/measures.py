@@ -44,12 +44,22 @@ def pad_runs(frame: pd.DataFrame, run_keys: list[str] = RUN_KEYS) -> pd.DataFram
     """Extend runs that stopped early (cost reached the goal) to the longest run's length.
 
     A run that stops keeps its last policy, so its cost and labels stay where they were.
+    Where the frame says why each run ended (``ended_by``, from its manifest), only a run
+    that the stop rule ended is padded: any other short run is an error naming it, since
+    padding it would silently draw a different curve.
     """
     last = int(frame["iteration"].max())
     padded = []
-    for _, run in frame.groupby(run_keys, sort=False):
+    for key, run in frame.groupby(run_keys, sort=False):
         run = run.sort_values("iteration")
         missing = range(int(run["iteration"].max()) + 1, last + 1)
+        if len(missing) and "ended_by" in run and (run["ended_by"] != "stop_cost").any():
+            where = run["run_dir"].iloc[0] if "run_dir" in run else key
+            raise ValueError(
+                f"run {where} has {len(run)} iterations where others have {last + 1}, but it "
+                f"did not stop by the stop rule (ended_by={run['ended_by'].iloc[0]}): "
+                "results of different lengths cannot be averaged"
+            )
         if len(missing):
             tail = pd.concat([run.iloc[[-1]]] * len(missing), ignore_index=True)
             tail["iteration"] = list(missing)
@@ -65,12 +75,25 @@ def normalisation_constants(frame: pd.DataFrame) -> tuple[float, float]:
     return c_base, c_sup
 
 
+#: C_base - C_sup below this share of C_base is too small to normalise by: the normalised
+#: curve would be noise divided by almost nothing (quick needle: 1.370 vs 1.356).
+MIN_RELATIVE_SPAN = 0.05
+
+
+def can_normalise(c_base: float, c_sup: float) -> bool:
+    """Whether (C_base - C) / (C_base - C_sup) is meaningful: the D0 policy must be clearly
+    worse than the supervisor (by more than :data:`MIN_RELATIVE_SPAN` of C_base)."""
+    span = c_base - c_sup
+    return bool(np.isfinite(span) and span > MIN_RELATIVE_SPAN * max(abs(c_base), 1e-12))
+
+
 def with_performance(frame: pd.DataFrame) -> pd.DataFrame:
-    """``frame`` with a ``performance`` column (normalised performance of each row)."""
+    """``frame`` with a ``performance`` column (normalised performance of each row); NaN
+    when C_base - C_sup is too small to normalise by (:func:`can_normalise`)."""
     c_base, c_sup = normalisation_constants(frame)
     span = c_base - c_sup
     out = frame.copy()
-    out["performance"] = (c_base - out["cost"]) / span if span > 0 else np.nan
+    out["performance"] = (c_base - out["cost"]) / span if can_normalise(c_base, c_sup) else np.nan
     return out
 
 

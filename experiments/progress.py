@@ -37,7 +37,12 @@ def count_finished(sweep_dirs: Sequence[tuple[Path, int]], since: float | None =
     """Runs below each directory finished (or reused) at or after ``since`` (a file-system
     time; None: every finished run), at most the directory's number of jobs, summed."""
     return sum(
-        min(sum(_finished_since(p, since) for p in find_results(d)) if d.is_dir() else 0, n)
+        min(
+            sum(_finished_since(p, since) for p in find_results(d, finished_only=True))
+            if d.is_dir()
+            else 0,
+            n,
+        )
         for d, n in sweep_dirs
     )
 

@@ -168,10 +168,12 @@ def plot_query_selection(csv_path: Path, png_path: Path) -> Path:
     return save_figure_atomic(fig, png_path)
 
 
-def make_query_selection(results_root: str | Path, out_dir: str | Path) -> pd.DataFrame:
+def make_query_selection(
+    results_root: str | Path, out_dir: str | Path, skip_unfinished: bool = False
+) -> pd.DataFrame:
     """Aggregate the Fig. 6 sweep into ``fig6_query_selection.{csv,png}``."""
     out = Path(out_dir)
-    summary = summarise(load_results(results_root))
+    summary = summarise(load_results(results_root, skip_unfinished))
     csv_path = write_csv_atomic(summary, out / "fig6_query_selection.csv")
     plot_query_selection(csv_path, out / "fig6_query_selection.png")
     return summary

@@ -62,10 +62,12 @@ def to_markdown(summary: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def make_sigma_table(results_root: str | Path, out_dir: str | Path) -> pd.DataFrame:
+def make_sigma_table(
+    results_root: str | Path, out_dir: str | Path, skip_unfinished: bool = False
+) -> pd.DataFrame:
     """Aggregate the Table I sweep into ``table1_sigma_sensitivity.{csv,md}``."""
     out = Path(out_dir)
-    summary = summarise(load_results(results_root))
+    summary = summarise(load_results(results_root, skip_unfinished))
     write_csv_atomic(summary, out / "table1_sigma_sensitivity.csv")
     md = out / "table1_sigma_sensitivity.md"
     tmp = md.with_name(f".{md.name}.tmp")

@@ -38,7 +38,7 @@ from shiv.experiments.reproduce import (
 )
 from shiv.experiments.summary import COLUMNS, build_summary
 
-from shiv.run_identity import MANIFEST_FILE
+from shiv.run_identity import MANIFEST_FILE, write_manifest
 
 QUANTITIES = (
     [
@@ -177,9 +177,11 @@ def test_bad_arguments_fail_with_a_message(capsys):
 # --- summary and report on synthetic results --------------------------------------------
 
 
-def write_run(directory: Path, rows: list[dict]) -> None:
+def write_run(directory: Path, rows: list[dict], ended_by: str = "iterations") -> None:
+    """A finished run: its results.csv and the manifest a real run writes last."""
     directory.mkdir(parents=True, exist_ok=True)
     pd.DataFrame(rows).to_csv(directory / "results.csv", index=False)
+    write_manifest(directory, "synthetic", len(rows), ended_by)
 
 
 def learning_runs(root: Path, domain: str, seeds: int = 4, methods=("dagger", "shiv", "random")):
@@ -549,16 +551,18 @@ def test_progress_counts_only_runs_finished_or_reused_by_this_reproduction(tmp_p
     sweep = tmp_path / "sweep"
     stale, reused, fresh = (sweep / name for name in ("stale", "reused", "fresh"))
     for run_dir in (stale, reused, fresh):
-        run_dir.mkdir(parents=True)
-        (run_dir / "results.csv").write_text("config_hash\nabc\n")
+        write_run(run_dir, [{"config_hash": "abc"}])
         os.utime(run_dir / "results.csv", (1_000_000, 1_000_000))
+    unfinished = sweep / "killed"
+    unfinished.mkdir()
+    (unfinished / "results.csv").write_text("config_hash\nabc\n")  # no manifest
     (tmp_path / "stamp").write_text("")
     since = (tmp_path / "stamp").stat().st_mtime
-    dirs = [(sweep, 3)]
+    dirs = [(sweep, 4)]
     assert count_finished(dirs) == 3
     assert count_finished(dirs, since) == 0
     mark_reused(reused, "abc")
-    (fresh / "results.csv").write_text("config_hash\ndef\n")
+    write_run(fresh, [{"config_hash": "def"}])
     assert count_finished(dirs, since) == 2
     assert count_finished([(sweep, 1)], since) == 1
 
