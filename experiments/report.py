@@ -118,6 +118,9 @@ def verdict(row: pd.Series) -> str:
         return verdict_against(low, high, name, "random")
     if not _finite(paper):
         return "no paper value"
+    scale = str(row.get("scale", "paper"))
+    if scale != "paper":
+        return f"not comparable at {scale} scale"
     if not (_finite(low) and _finite(high)):
         side = "lower" if ours < paper else "higher"
         return f"{points(ours - paper, q)} {side} (too few seeds for an interval)"

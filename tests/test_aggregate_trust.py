@@ -90,3 +90,13 @@ def test_shiv_aggregate_gives_one_line_for_bad_directories(sweep, tmp_path, caps
     assert aggregate_main(["fig5_needle", str(foreign)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no results.csv" in err
+
+
+def test_no_verdict_against_the_paper_below_paper_scale():
+    from shiv.experiments.report import verdict
+
+    row = {"quantity": "needle_query_reduction", "paper": 67.0, "ours": 60.0}
+    quick = pd.Series({**row, "ci_low": 50.0, "ci_high": 70.0, "scale": "quick"})
+    paper = pd.Series({**row, "ci_low": 50.0, "ci_high": 70.0, "scale": "paper"})
+    assert verdict(quick) == "not comparable at quick scale"
+    assert verdict(paper) == "paper within our 95 % interval"
