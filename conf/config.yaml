@@ -38,7 +38,8 @@ hydra:
       method   shiv (default) | dagger | random | novelty | mmd | confidence | qbc
                (random: the control; give method.rate, method.counts or method.match_dir)
       policy   kernel_ridge | linear_svm | gram_linear_svm   (each domain picks its own)
-      scale    paper (default) | quick                  quick: seconds, for smoke tests
+      scale    paper (default) | quick | long           quick: seconds, for smoke tests;
+                                                        long: driving past 10^5 states
       supervisor  scripted (default) | human           who labels the flagged states: a program,
                or you in a window (driving and grasping only: the needle stays scripted;
                needs pip install -e '.[human]'); demonstrator=human: you also give D0

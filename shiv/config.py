@@ -23,6 +23,7 @@ from omegaconf import MISSING, SI, DictConfig, OmegaConf
 from shiv.selectors.shiv_selector import CARVE_OUTS, EPS_RULES, parse_eps
 
 STANDARDISE = ("refit", "frozen")
+APPROX = ("none", "nystroem", "auto")
 
 
 def _finite(value: Any) -> bool:
@@ -55,11 +56,21 @@ class KernelConfig:
     ``standardise``: ``refit`` re-estimates the per-feature scale on the current D at every
     fit (the authors' code refits ``StandardScaler`` each time it trains); ``frozen`` keeps
     the scale of D0 (this project's earlier behaviour, kept as an ablation).
+
+    ``approx``: ``none`` holds the n x n squared distances of D (exact); ``nystroem`` holds
+    n x ``n_components`` distances to landmark rows drawn with ``approx_seed`` and fits the
+    large one-class SVMs on Nystroem features; ``auto`` (default) is exact up to
+    ``approx_threshold`` rows of D and Nystroem above (logged once when it switches). The
+    paper's data sets (<= 5,500 rows) stay exact. See ``shiv.kernels.approx``.
     """
 
     dtype: str = "float64"
     min_scale: float = 0.0
     standardise: str = "refit"
+    approx: str = "auto"
+    n_components: int = 500
+    approx_seed: int = 0
+    approx_threshold: int = 8000
 
 
 @dataclass
@@ -406,6 +417,14 @@ def validate(cfg: DictConfig) -> None:
         kernel.standardise,
         f"one of {STANDARDISE}",
     )
+    _require(
+        kernel.approx in APPROX,
+        "domain.kernel.approx",
+        kernel.approx,
+        f"one of {APPROX}",
+    )
+    for key, low in (("n_components", 1), ("approx_seed", 0), ("approx_threshold", 0)):
+        _require(kernel[key] >= low, f"domain.kernel.{key}", kernel[key], f"an integer >= {low}")
     method = cfg.method
     for key in ("sigma", "sigma_r"):
         if key in method:

@@ -29,7 +29,7 @@ def test_groups_have_the_documented_options():
         "random",
         "shiv",
     ]
-    assert options("scale") == ["paper", "quick"]
+    assert options("scale") == ["long", "paper", "quick"]
     assert "none" in options("sweep")
 
 
