@@ -402,8 +402,13 @@ def write_report(
     sweep_dirs: Mapping[str, str | Path],
     scale: str,
     ablations: pd.DataFrame | None = None,
+    not_rerun: list[str] | None = None,
 ) -> Path:
-    """Write ``REPORT.md`` into ``out_dir`` (atomically) for the artifacts in ``summary``."""
+    """Write ``REPORT.md`` into ``out_dir`` (atomically) for the artifacts in ``summary``.
+
+    ``not_rerun`` names the sweeps that failed in this reproduction: the report says so at
+    the top, and their artifacts and summary rows are those of an earlier reproduction.
+    """
     out = Path(out_dir)
     sections = [
         "# Reproducing Laskey et al., ICRA 2016 (SHIV)",
@@ -414,6 +419,16 @@ def write_report(
         "",
         SCALE_NOTE.get(scale, f"This report was produced at `scale={scale}`."),
         "",
+        *(
+            [
+                "**Incomplete:** these sweeps failed in this reproduction and were not "
+                "re-aggregated (their artifacts and summary rows, if any, are from an earlier "
+                "one; see `logs/`): " + ", ".join(f"`{name}`" for name in not_rerun) + ".",
+                "",
+            ]
+            if not_rerun
+            else []
+        ),
         "## Summary",
         "",
         quantity_table(summary),

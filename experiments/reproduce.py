@@ -39,7 +39,9 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
+import pandas as pd
 import yaml
+from filelock import FileLock, Timeout
 from shiv.experiments.ablations import ABLATIONS, Ablation, ablation_table, write_ablation_table
 from shiv.experiments.artifacts import aggregate
 from shiv.experiments.progress import SweepProgress
@@ -76,8 +78,9 @@ class SweepPlan:
     kind: str = "main"
 
     def command(self) -> list[str]:
-        """The subprocess command (the CLI module of this interpreter, as ``shiv-run``)."""
-        return [sys.executable, "-m", "shiv.app", "-m", *self.overrides]
+        """The subprocess command: ``shiv-run -m`` through :mod:`shiv.experiments.sweep_process`,
+        which takes its workers down with it when the reproduction dies."""
+        return [sys.executable, "-m", "shiv.experiments.sweep_process", "-m", *self.overrides]
 
 
 def sweep_spec(name: str) -> dict:
@@ -266,13 +269,16 @@ def _stop(proc: subprocess.Popen, grace_s: float = 10.0) -> None:
 
 
 def run_sweep(plan: SweepPlan, log_path: Path, env: dict[str, str]) -> int:
-    """Launch one sweep and wait; its output goes to ``log_path``. Returns the exit code.
+    """Launch one sweep and wait; its output is appended to ``log_path`` under a header line
+    per attempt. Returns the exit code.
 
     The sweep runs in its own process group so that an interrupt stops the launcher and
     every worker it started, and nothing is left computing behind a stopped reproduction.
     """
     log_path.parent.mkdir(parents=True, exist_ok=True)
-    with open(log_path, "w") as log:
+    with open(log_path, "a") as log:
+        stamp = time.strftime("%Y-%m-%d %H:%M:%S")
+        log.write(f"=== attempt started {stamp} (reproduction pid {os.getpid()})\n")
         log.write(" ".join(plan.command()) + "\n")
         log.flush()
         proc = subprocess.Popen(
@@ -307,16 +313,58 @@ def write_outputs(
     done: dict[str, Path],
     scale: str,
     ablation_dirs: dict[str, Path] | None = None,
+    failed: list[str] | None = None,
 ) -> None:
     """Aggregate every finished sweep into ``out``, then ``ablations.csv``, ``summary.csv``
-    and ``REPORT.md``."""
+    and ``REPORT.md``.
+
+    Only sweeps that completed are re-aggregated: the artifacts of a failed sweep are left
+    as an earlier reproduction wrote them, its rows of an existing ``summary.csv`` are kept
+    (not replaced by "n/a"), and the report lists what this reproduction did not re-run.
+    """
     for name, sweep_dir in done.items():
         aggregate(name, sweep_dir, out)
     ablations = ablation_table(done, ablation_dirs or {})
     write_ablation_table(ablations, out / "ablations.csv")
     summary = build_summary(out, done, scale)
+    missing = sorted({name.split("+")[0] for name in failed or []} & set(SWEEPS) - set(done))
+    previous_path = out / "summary.csv"
+    if missing and previous_path.is_file():
+        previous = pd.read_csv(previous_path)
+        kept = previous[previous["artifact"].isin(missing)]
+        summary = pd.concat(
+            [summary[~summary["artifact"].isin(kept["artifact"].unique())], kept],
+            ignore_index=True,
+        )
     write_summary(summary, out / "summary.csv")
-    write_report(out, summary, done, scale, ablations)
+    write_report(out, summary, done, scale, ablations, not_rerun=list(failed or []))
+
+
+class OutputLock:
+    """One reproduction per output directory (``filelock``: released by the OS if the holder
+    dies, even by ``kill -9``), with a note of who holds it since when."""
+
+    def __init__(self, out: Path) -> None:
+        self.lock = FileLock(out / ".reproduce.lock")
+        self.owner = out / ".reproduce.owner"
+
+    def acquire(self) -> str | None:
+        """None once held; otherwise who holds it (pid, since when, command)."""
+        try:
+            self.lock.acquire(timeout=0)
+        except Timeout:
+            try:
+                return self.owner.read_text().strip()
+            except OSError:
+                return "a process that has not yet said who it is"
+        self.owner.write_text(
+            f"pid {os.getpid()} since {time.strftime('%Y-%m-%d %H:%M:%S')}: {' '.join(sys.argv)}\n"
+        )
+        return None
+
+    def release(self) -> None:
+        self.owner.unlink(missing_ok=True)
+        self.lock.release()
 
 
 def start_stamp(directory: Path) -> float:
@@ -348,13 +396,37 @@ def reproduce(
     out = Path(out)
     root = out / "sweeps"
     plans = plan_all(names, scale, root, launcher, seeds, list(extra or []), ablations)
-    env = sweep_env(launcher)
     total = sum(p.n_runs for p in plans)
     print(
         f"reproduce: {len(plans)} sweeps, {total} runs at scale={scale} with "
         f"hydra/launcher={launcher}; runs in {root}, logs in {out / 'logs'}",
         file=sys.stderr,
     )
+    out.mkdir(parents=True, exist_ok=True)
+    lock = OutputLock(out)
+    if (holder := lock.acquire()) is not None:
+        print(
+            f"reproduce: {out} is being written by another reproduction ({holder}); wait for "
+            "it to finish, or choose another --out",
+            file=sys.stderr,
+        )
+        return 3
+    try:
+        return _reproduce_locked(plans, out, root, scale, launcher, total, progress)
+    finally:
+        lock.release()
+
+
+def _reproduce_locked(
+    plans: list[SweepPlan],
+    out: Path,
+    root: Path,
+    scale: str,
+    launcher: str,
+    total: int,
+    progress: bool | None,
+) -> int:
+    env = sweep_env(launcher)
     started = time.perf_counter()
     done: dict[str, Path] = {}
     ablation_dirs: dict[str, Path] = {}
@@ -397,7 +469,16 @@ def reproduce(
     finally:
         signal.signal(signal.SIGTERM, previous)
     out.mkdir(parents=True, exist_ok=True)
-    write_outputs(out, done, scale, ablation_dirs)
+    if not done:
+        print(
+            f"reproduce: no sweep completed; the artifacts in {out} are left as they were",
+            file=sys.stderr,
+        )
+        for name in failed:
+            log = out / "logs" / f"{name.replace(':', '_')}.log"
+            print(f"reproduce: sweep {name} failed; see {log}", file=sys.stderr)
+        return 1
+    write_outputs(out, done, scale, ablation_dirs, failed)
     print(
         f"reproduce: artifacts, summary.csv and REPORT.md in {out} "
         f"({time.perf_counter() - started:.0f} s in all)",

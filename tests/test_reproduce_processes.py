@@ -1,0 +1,156 @@
+"""A reproduction's processes and its output directory (issue 10 items 4-6): nothing outlives a
+killed reproduction, one writer per output directory, a failed attempt keeps good output."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from shiv.experiments.reproduce import main
+
+from shiv.run_identity import MANIFEST_FILE
+
+LINUX = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
+
+
+def descendants(pid: int) -> set[int]:
+    """Every live descendant of ``pid`` (Linux /proc)."""
+    found, todo = set(), [pid]
+    while todo:
+        parent = todo.pop()
+        path = Path(f"/proc/{parent}/task/{parent}/children")
+        try:
+            kids = [int(c) for c in path.read_text().split()]
+        except OSError:
+            continue
+        found.update(kids)
+        todo.extend(kids)
+    return found
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@LINUX
+@pytest.mark.slow
+def test_no_process_outlives_a_reproduction_killed_with_sigkill(tmp_path):
+    out = tmp_path / "out"
+    command = [
+        sys.executable,
+        "-m",
+        "shiv.experiments.reproduce",
+        "--scale",
+        "quick",
+        "--only",
+        "table1_sigma_sensitivity",
+        "--no-ablations",
+        "--out",
+        str(out),
+    ]
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 300
+    seen: set[int] = set()
+    while not list(out.rglob(MANIFEST_FILE)) and time.monotonic() < deadline:
+        assert proc.poll() is None, "the reproduction ended before it could be killed"
+        seen |= descendants(proc.pid)
+        time.sleep(0.05)
+    seen |= descendants(proc.pid)
+    assert len(seen) >= 3, f"expected the sweep and its workers, saw {sorted(seen)}"
+    groups = {os.getpgid(p) for p in seen if alive(p)}
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    time.sleep(5)
+    left = [p for p in seen if alive(p)]
+    in_groups = [
+        int(d.name)
+        for d in Path("/proc").iterdir()
+        if d.name.isdigit() and alive(int(d.name)) and _pgid(int(d.name)) in groups
+    ]
+    for pid in {*left, *in_groups}:  # do not leave them computing if the test fails
+        os.kill(pid, signal.SIGKILL)
+    assert not left and not in_groups, f"still running 5 s after the kill: {left + in_groups}"
+
+
+def _pgid(pid: int) -> int | None:
+    try:
+        return os.getpgid(pid)
+    except ProcessLookupError:
+        return None
+
+
+def test_a_second_reproduction_into_the_same_directory_exits_at_once(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time; from pathlib import Path;"
+            "from shiv.experiments.reproduce import OutputLock;"
+            "lock = OutputLock(Path(sys.argv[1])); assert lock.acquire() is None;"
+            "print('held', flush=True); time.sleep(60)",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        code = main(["--scale", "quick", "--only", "fig5_needle", "--out", str(out)])
+    finally:
+        holder.kill()
+        holder.wait()
+    assert code == 3
+    err = capsys.readouterr().err
+    assert f"pid {holder.pid} since" in err and "another reproduction" in err
+    assert not (out / "sweeps").exists()
+
+
+def test_a_failed_reproduction_keeps_the_good_output_it_found(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.csv").write_text("artifact,quantity\nfig5_needle,needle_query_reduction\n")
+    (out / "REPORT.md").write_text("# a finished reproduction\n")
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    code = main(
+        [
+            "--scale",
+            "quick",
+            "--only",
+            "fig5_needle",
+            "--no-ablations",
+            "--launcher",
+            "nope",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code != 0
+    after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert {k: v for k, v in after.items() if not k.startswith(".")} == before
+    assert "left as they were" in capsys.readouterr().err
+    logs = out / "logs" / "fig5_needle.log"
+    main(
+        [
+            "--scale",
+            "quick",
+            "--only",
+            "fig5_needle",
+            "--no-ablations",
+            "--launcher",
+            "nope",
+            "--out",
+            str(out),
+        ]
+    )
+    assert logs.read_text().count("=== attempt started") == 2
