@@ -56,8 +56,12 @@ def scale_note(scale: str) -> str:
     )
 
 
-def plot_learning_curves(curves_csv: Path, reduction_csv: Path, png_path: Path, title: str) -> Path:
-    """Mean normalised performance with standard-error bands, one line per method.
+def plot_learning_curves(
+    curves_csv: Path, reduction_csv: Path, png_path: Path, title: str, x: str = "states_labeled"
+) -> Path:
+    """Mean normalised performance with standard-error bands, one line per method, against
+    states labelled (``x="states_labeled"``) or the supervisor's seconds spent labelling
+    (``x="supervisor_seconds"``: a person's burden, ``supervisor=human``).
 
     Where C_base - C_sup is too small to normalise by, the raw cost is drawn instead and the
     title says why. Below paper scale no headline is claimed and a footer names the scale.
@@ -77,14 +81,14 @@ def plot_learning_curves(curves_csv: Path, reduction_csv: Path, png_path: Path, 
     n_seeds = int(curves["n_runs"].max())
     for method in sorted(curves["method"].unique(), key=lambda m: (rank.get(m, 99), m)):
         curve = curves[curves["method"] == method].sort_values("iteration")
-        x = curve["states_labeled_mean"]
+        xs = curve[f"{x}_mean"]
         y = curve[y_col]
         se = curve[se_col]
         colour = COLOURS.get(str(method))
         ls = "--" if method == "random" else "-"
         name = LEGEND.get(str(method), str(method))
         ax.plot(
-            x,
+            xs,
             y,
             marker=MARKERS.get(str(method), "o"),
             ms=4,
@@ -93,7 +97,7 @@ def plot_learning_curves(curves_csv: Path, reduction_csv: Path, png_path: Path, 
             color=colour,
             label=f"{name} (n={curve['n_runs'].max()})",
         )
-        ax.fill_between(x, y - se, y + se, color=colour, alpha=0.2, lw=0)
+        ax.fill_between(xs, y - se, y + se, color=colour, alpha=0.2, lw=0)
     if normalised:
         ax.axhline(1.0, color="k", ls="--", lw=1, label="supervisor")
         ax.set_ylabel("normalised performance")
@@ -115,7 +119,11 @@ def plot_learning_curves(curves_csv: Path, reduction_csv: Path, png_path: Path, 
         ax.axhline(head["threshold"], color="0.5", ls=":", lw=1)
     else:
         ax.set_title(f"{title}\n(no level above the D0 policy's that both mean curves reach)")
-    ax.set_xlabel("states labelled (online queries)")
+    ax.set_xlabel(
+        "states labelled (online queries)"
+        if x == "states_labeled"
+        else "supervisor's seconds spent labelling"
+    )
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     footer = f"lines: mean over {n_seeds} seeds; bands: +- one standard error"
@@ -172,6 +180,14 @@ def make_learning_curve(
     random = pd.DataFrame([random_control_difference(frame, n_boot=n_boot)])
     write_csv_atomic(random, out / f"{artifact}_random.csv")
     plot_learning_curves(curves_csv, reduction_csv, out / f"{artifact}.png", title)
+    if "supervisor_seconds_mean" in curves and curves["supervisor_seconds_mean"].gt(0).any():
+        plot_learning_curves(
+            curves_csv,
+            reduction_csv,
+            out / f"{artifact}_vs_supervisor_seconds.png",
+            title,
+            x="supervisor_seconds",
+        )
     plot_reduction_curve(curve_csv, reduction_csv, out / f"{artifact}_reduction_curve.png", title)
     return reduction
 

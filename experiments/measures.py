@@ -113,6 +113,14 @@ def learning_curves(frame: pd.DataFrame, group: str = "method") -> pd.DataFrame:
                 "n_runs": len(cell),
                 "states_labeled_mean": cell["states_labeled"].mean(),
                 "states_labeled_se": _se(cell["states_labeled"]),
+                **(
+                    {
+                        "supervisor_seconds_mean": cell["time_labelling_cum_s"].mean(),
+                        "supervisor_seconds_se": _se(cell["time_labelling_cum_s"]),
+                    }
+                    if "time_labelling_cum_s" in cell
+                    else {}
+                ),
                 "cost_mean": cell["cost"].mean(),
                 "cost_se": _se(cell["cost"]),
                 "performance_mean": cell["performance"].mean(),

@@ -100,3 +100,20 @@ def test_no_verdict_against_the_paper_below_paper_scale():
     paper = pd.Series({**row, "ci_low": 50.0, "ci_high": 70.0, "scale": "paper"})
     assert verdict(quick) == "not comparable at quick scale"
     assert verdict(paper) == "paper within our 95 % interval"
+
+
+def test_cost_against_a_persons_seconds_is_drawn_when_a_person_labelled(tmp_path):
+    from shiv.experiments.artifacts import aggregate
+
+    for method in ("dagger", "shiv"):
+        for seed in range(2):
+            write_run(tmp_path / method / f"seed{seed}", method, seed, [10, 6, 3, 2])
+            csv = tmp_path / method / f"seed{seed}" / "results.csv"
+            frame = pd.read_csv(csv)
+            frame["time_labelling_cum_s"] = [0.0, 30.0, 55.0, 70.0]
+            frame.to_csv(csv, index=False)
+            write_manifest(csv.parent, "x", len(frame), "iterations")
+    aggregate("fig5_needle", tmp_path, tmp_path / "out")
+    curves = pd.read_csv(tmp_path / "out" / "fig5_needle.csv")
+    assert curves["supervisor_seconds_mean"].max() == 70.0
+    assert (tmp_path / "out" / "fig5_needle_vs_supervisor_seconds.png").is_file()
