@@ -7,6 +7,7 @@ from functools import partial
 from pathlib import Path
 
 import pandas as pd
+
 from shiv.experiments.learning_curve import make_learning_curve
 from shiv.experiments.query_selection_figure import make_query_selection
 from shiv.experiments.sigma_table import make_sigma_table

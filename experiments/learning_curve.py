@@ -17,13 +17,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
-from shiv.experiments.io import load_results  # noqa: E402
-from shiv.experiments.measures import (  # noqa: E402
+from shiv.experiments.io import load_results
+from shiv.experiments.measures import (
     N_BOOT,
     PAPER_THRESHOLDS,
     THRESHOLD_GRID,
@@ -32,8 +30,7 @@ from shiv.experiments.measures import (  # noqa: E402
     random_control_difference,
     reduction_table,
 )
-
-from shiv.results import save_figure_atomic, write_csv_atomic  # noqa: E402
+from shiv.results import save_figure_atomic, write_csv_atomic
 
 #: The paper's thresholds, reported besides the headline level.
 THRESHOLDS = PAPER_THRESHOLDS
@@ -76,7 +73,8 @@ def plot_learning_curves(
     y_col, se_col = (
         ("performance_mean", "performance_se") if normalised else ("cost_mean", "cost_se")
     )
-    fig, ax = plt.subplots(figsize=(6, 4.2))
+    fig = Figure(figsize=(6, 4.2))
+    ax = fig.subplots()
     rank = {m: i for i, m in enumerate(METHOD_ORDER)}
     n_seeds = int(curves["n_runs"].max())
     for method in sorted(curves["method"].unique(), key=lambda m: (rank.get(m, 99), m)):
@@ -137,7 +135,8 @@ def plot_reduction_curve(curve_csv: Path, reduction_csv: Path, png_path: Path, t
     """SHIV's query reduction against the performance threshold, with its 95 % band."""
     curve = pd.read_csv(curve_csv)
     head = pd.read_csv(reduction_csv).iloc[0]
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     x = curve["threshold"]
     ax.plot(x, 100 * curve["reduction"], marker="o", ms=3, color=COLOURS["shiv"])
     ax.fill_between(

@@ -17,9 +17,9 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
-from shiv.experiments.io import find_results
 from tqdm.auto import tqdm
 
+from shiv.experiments.io import find_results
 from shiv.run_identity import REUSED_FILE
 
 

@@ -13,17 +13,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib import colormaps
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from shiv.experiments.io import load_results  # noqa: E402
-from shiv.experiments.measures import N_BOOT, bootstrap_mean  # noqa: E402
-from shiv.experiments.reference import paper_values  # noqa: E402
-
-from shiv.results import save_figure_atomic, write_csv_atomic  # noqa: E402
+from shiv.experiments.io import load_results
+from shiv.experiments.measures import N_BOOT, bootstrap_mean
+from shiv.experiments.reference import paper_values
+from shiv.results import save_figure_atomic, write_csv_atomic
 
 #: The paper's order of the bars (Fig. 6) and how each selector is labelled.
 ORDER = ["confidence", "mmd", "qbc", "novelty", "shiv"]
@@ -109,7 +107,8 @@ def plot_query_selection(csv_path: Path, png_path: Path) -> Path:
     summary = pd.read_csv(csv_path)
     labels = [LABELS.get(s, s) for s in summary["selector"]]
     x = np.arange(len(summary))
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig = Figure(figsize=(11, 4.2))
+    left, right = fig.subplots(1, 2)
     width = 0.27
     left.bar(
         x - width, summary["miss_rate_mean"], width, yerr=summary["miss_rate_se"], label="ours"
@@ -141,7 +140,7 @@ def plot_query_selection(csv_path: Path, png_path: Path) -> Path:
     flags = [c for c in flags if summary[c].notna().any()]
     if flags:
         bottom = np.zeros(len(summary))
-        colours = plt.get_cmap("tab10")
+        colours = colormaps["tab10"]
         for i, column in enumerate(flags):
             share = summary[column].fillna(0.0).to_numpy(float)
             name = column.removesuffix("_mean")

@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import pandas as pd
+
 from shiv.experiments.ablations import eps_sentence
 from shiv.experiments.ablations import to_markdown as ablation_markdown
 from shiv.experiments.io import load_results

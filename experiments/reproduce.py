@@ -42,11 +42,13 @@ from pathlib import Path
 import pandas as pd
 import yaml
 from filelock import FileLock, Timeout
+
 from shiv.experiments.ablations import ABLATIONS, Ablation, ablation_table, write_ablation_table
 from shiv.experiments.artifacts import aggregate
 from shiv.experiments.progress import SweepProgress
 from shiv.experiments.report import write_report
 from shiv.experiments.summary import build_summary, write_summary
+from shiv.memory import prefer_small_pages
 
 SWEEPS = (
     "fig3_driving",
@@ -492,6 +494,7 @@ def _reproduce_locked(
 
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
+    prefer_small_pages()
     parser = argparse.ArgumentParser(
         prog="python -m shiv.experiments.reproduce",
         description="Run every paper sweep and write its artifacts, summary.csv and REPORT.md.",

@@ -14,6 +14,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from shiv.config import ConfigError, register_configs, validate
+from shiv.memory import prefer_small_pages
 
 register_configs()
 # Our conf/hydra/launcher/ray.yaml extends the plugin's schema on purpose (local Ray by default).
@@ -94,6 +95,7 @@ def broken_group_file(argv: list[str]) -> str | None:
 
 def main() -> None:
     """Console-script entry point."""
+    prefer_small_pages()
     if (problem := broken_group_file(sys.argv[1:])) is not None:
         print(f"shiv-run: {problem}", file=sys.stderr)
         sys.exit(2)

@@ -9,6 +9,8 @@ iteration (the data set, Gram and distance matrices), so the hint cost a paper-s
 run a third of its time. NumPy's own switch is the ``NUMPY_MADVISE_HUGEPAGE`` environment
 variable, read when NumPy is imported; :func:`prefer_small_pages` applies the same choice
 to an already imported NumPy unless the user set that variable, whose value always wins.
+Only the application calls it (``shiv-run``, the reproduction and its sweeps): importing the
+library leaves NumPy as the importer set it.
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ ENV_VAR = "NUMPY_MADVISE_HUGEPAGE"
 
 def prefer_small_pages() -> bool:
     """Turn NumPy's huge-page hint off unless ``NUMPY_MADVISE_HUGEPAGE`` is set; True if off."""
-    multiarray = getattr(getattr(np, "_core", None), "multiarray", None)
+    core = getattr(np, "_core", None) or getattr(np, "core", None)  # NumPy 2 / NumPy 1.26
+    multiarray = getattr(core, "multiarray", None)
     getter = getattr(multiarray, "_get_madvise_hugepage", None)
     setter = getattr(multiarray, "_set_madvise_hugepage", None)
     if getter is None or setter is None:

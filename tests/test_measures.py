@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+
 from shiv.experiments.measures import (
     headline_level,
     labels_to_reach,

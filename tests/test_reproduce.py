@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+
 from shiv.experiments.ablations import ABLATIONS, BY_NAME, ablation_table, eps_sentence
 from shiv.experiments.ablations import to_markdown as ablation_markdown
 from shiv.experiments.artifacts import aggregate
@@ -37,7 +38,6 @@ from shiv.experiments.reproduce import (
     progress_dirs,
 )
 from shiv.experiments.summary import COLUMNS, build_summary
-
 from shiv.run_identity import MANIFEST_FILE, write_manifest
 
 QUANTITIES = (
@@ -545,7 +545,6 @@ def test_progress_counts_only_runs_finished_or_reused_by_this_reproduction(tmp_p
     import os
 
     from shiv.experiments.progress import count_finished
-
     from shiv.run_identity import mark_reused
 
     sweep = tmp_path / "sweep"

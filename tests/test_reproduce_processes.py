@@ -11,8 +11,8 @@ import time
 from pathlib import Path
 
 import pytest
-from shiv.experiments.reproduce import main
 
+from shiv.experiments.reproduce import main
 from shiv.run_identity import MANIFEST_FILE
 
 LINUX = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
