@@ -19,9 +19,10 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from shiv.domains.base import ShivEnv
-from shiv.policies import fit_policy
 from shiv.rollout import Trajectory, policy_controller, rollout
+from shiv.rounds import LearningRounds
 from shiv.seeding import derive_seed
+from shiv.selectors.base import Selector
 from shiv.selectors.losses import surrogate_loss
 from shiv.supervisor import LabelRequest, Supervisor, stack_controls
 
@@ -57,13 +58,6 @@ class IterationResult:
     n_skipped: int = 0
 
 
-def explain(selector: Any, X: np.ndarray) -> dict[str, np.ndarray]:
-    """The selector's flag reasons for ``X`` (``{"risky": is_risky(X)}`` if it has none)."""
-    if hasattr(selector, "explain"):
-        return selector.explain(X)
-    return {"risky": np.asarray(selector.is_risky(X), dtype=bool)}
-
-
 class _Stopwatch:
     """Seconds spent per named phase of an iteration (``with clock("policy_fit"): ...``)."""
 
@@ -82,17 +76,41 @@ class _Stopwatch:
 
 
 class OnlineLearner:
-    """Runs ``iterations`` rounds of Step 1 and Step 2 from D0 (paper Sec. V).
+    """Runs ``iterations`` rounds of Step 1 and Step 2 from D0 (paper Sec. V) on a domain.
 
-    ``supervisor`` labels the flagged states (default: the scripted
-    :class:`~shiv.supervisor.Supervisor` of ``env``; ``supervisor=human`` gives a person's).
+    The closed loop over :class:`shiv.rounds.LearningRounds`: each round fits the policy on
+    D, rolls it out in ``env`` without the supervisor (beta = 0), records its cost, asks the
+    supervisor about the states the selector flags, and aggregates them.
+
+    Parameters
+    ----------
+    env : ShivEnv
+        The domain: a Gymnasium environment with ``expert_action()``, ``get_state()``,
+        ``set_state()`` and ``episode_cost()`` (:class:`shiv.domains.base.ShivEnv`).
+    estimator : scikit-learn estimator
+        The policy class, cloned and refitted on D every round (Eq. 6).
+    selector : Selector
+        Which roll-out states to label (:class:`shiv.selectors.AskAlways` gives DAgger).
+    iterations : int
+        Online rounds after iteration 0 (the policy of D0 alone); the last is evaluated only.
+    horizon : int
+        Steps per roll-out.
+    seed : int
+        The run's seed; roll-out k resets with ``derive_seed(seed, "rollout", k)``.
+    stop_cost : float or None
+        Stop once a roll-out costs at most this (the paper's grasping rule); None: never.
+    progress, description
+        A tqdm bar (off when stderr is not a terminal) and its label, also used in the log.
+    supervisor : object or None
+        Labels the flagged states (default: the scripted :class:`~shiv.supervisor.Supervisor`
+        of ``env``; ``supervisor=human`` gives a person's).
     """
 
     def __init__(
         self,
         env: ShivEnv,
         estimator: Any,
-        selector: Any,
+        selector: Selector,
         *,
         iterations: int,
         horizon: int,
@@ -116,7 +134,7 @@ class OnlineLearner:
     def learn(self, X0: np.ndarray, U0: np.ndarray) -> list[IterationResult]:
         """Learn from the demonstrations (X0, U0); one result per iteration 0..iterations."""
         supervisor = self.supervisor if self.supervisor is not None else Supervisor(self.env)
-        X, U = np.asarray(X0, dtype=np.float64), np.asarray(U0)
+        rounds = LearningRounds(self.estimator, self.selector, X0, U0)
         results: list[IterationResult] = []
         bar = tqdm(
             total=self.iterations + 1,
@@ -129,7 +147,7 @@ class OnlineLearner:
             clock = _Stopwatch()
             labeled_before = supervisor.queries
             with clock("policy_fit"):
-                policy = fit_policy(self.estimator, X, U)
+                policy = rounds.fit_policy()
             with clock("rollout"):
                 trajectory = rollout(
                     self.env,
@@ -137,26 +155,24 @@ class OnlineLearner:
                     self.horizon,
                     derive_seed(self.seed, "rollout", k),
                 )
-            train_error = float(np.mean(surrogate_loss(policy, X, U)))
+            train_error = float(np.mean(surrogate_loss(policy, rounds.X, rounds.U)))
             done = k == self.iterations or (
                 self.stop_cost is not None and trajectory.cost <= self.stop_cost
             )
             query_rate = float("nan")
-            n_train = len(X)
+            n_train = len(rounds.X)
             flags: dict[str, float] = {}
             diagnostics: dict[str, float] = {}
             picked = np.empty(0, dtype=int)
             labelling_s, n_skipped = 0.0, 0
             if not done:
                 with clock("selector_fit"):
-                    self.selector.fit(X, U, policy)
+                    rounds.fit_selector()
                 with clock("selector_score"):
-                    reasons = explain(self.selector, trajectory.features)
-                risky = np.logical_or.reduce([np.asarray(m, dtype=bool) for m in reasons.values()])
-                query_rate = float(risky.mean())
-                flags = {name: float(np.mean(mask)) for name, mask in reasons.items()}
-                diagnostics = dict(getattr(self.selector, "diagnostics", dict)())
-                picked = np.flatnonzero(risky)
+                    picked = rounds.flag(trajectory.features)
+                query_rate = picked.size / len(trajectory)
+                flags = {name: float(np.mean(mask)) for name, mask in rounds.reasons_.items()}
+                diagnostics = rounds.diagnostics_
                 if picked.size:
                     with clock("supervisor"):
                         labels = supervisor.label(
@@ -167,9 +183,10 @@ class OnlineLearner:
                     given = [j for j, label in enumerate(labels) if label is not None]
                     n_skipped = len(labels) - len(given)
                     if given:
-                        X = np.vstack([X, trajectory.features[picked[given]]])
-                        controls = stack_controls([labels[j] for j in given])
-                        U = np.concatenate([U, controls.reshape(-1, *U.shape[1:])])
+                        rounds.aggregate(
+                            trajectory.features[picked[given]],
+                            stack_controls([labels[j] for j in given]),
+                        )
             results.append(
                 IterationResult(
                     iteration=k,

@@ -22,10 +22,10 @@ from omegaconf import DictConfig, OmegaConf
 from sklearn.base import is_classifier
 
 from shiv.config import METHOD_SCHEMAS
-from shiv.learner import explain
 from shiv.policies import fit_policy
 from shiv.results import RESULTS_FILE, write_csv_atomic
 from shiv.rollout import policy_controller, rollout
+from shiv.rounds import explain
 from shiv.run import (
     DIAGNOSTIC_COLUMNS,
     build_engine,

@@ -14,6 +14,7 @@ from hydra.core.global_hydra import GlobalHydra
 from shiv.config import register_configs
 
 sys.path.insert(0, str(Path(__file__).parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 
 
 @pytest.fixture

@@ -215,3 +215,29 @@ def test_random_method_needs_exactly_one_valid_size(compose_cfg, overrides):
     cfg = compose_cfg(["domain=needle", "method=random", *overrides])
     with pytest.raises(ConfigError, match="method"):
         validate(cfg)
+
+
+def test_clone_of_a_selector_keeps_sharing_the_runs_kernel_engine():
+    from sklearn.base import clone
+
+    from shiv.kernels import KernelEngine
+
+    engine = KernelEngine()
+    selector = SHIV(sigma=1.0, sigma_r=1.0, engine=engine)
+    assert clone(selector).engine is engine
+
+
+def test_rounds_need_a_policy_before_selecting_and_matching_labels():
+    from shiv.rounds import LearningRounds
+
+    X, U, policy = separable()
+    rounds = LearningRounds(policy, AskAlways(), X[:50], U[:50])
+    with pytest.raises(RuntimeError, match="fit_policy"):
+        rounds.select(X[50:60])
+    rounds.fit_policy()
+    ask = rounds.select(X[50:60])
+    assert list(ask) == list(range(10))
+    with pytest.raises(ValueError, match="controls"):
+        rounds.aggregate(X[50:60], U[50:55])
+    rounds.aggregate(X[50:60], U[50:60])
+    assert len(rounds.X) == 60 and len(rounds.U) == 60

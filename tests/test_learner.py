@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from point_reach import PointReachEnv
 from sklearn.kernel_ridge import KernelRidge
-from toy_domain import PointReachEnv
 
 from shiv.learner import OnlineLearner
 from shiv.rollout import rollout

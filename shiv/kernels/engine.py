@@ -232,6 +232,12 @@ class KernelEngine:
         self.generation_ = 0
         self._clear()
 
+    def __deepcopy__(self, memo: dict) -> KernelEngine:
+        """Return self: one engine is shared on purpose by every selector of a run, and
+        ``sklearn.base.clone`` of a selector (which deep-copies its parameters) must keep
+        that sharing, as the policies' shared ``GramCache`` does."""
+        return self
+
     def __repr__(self) -> str:
         return (
             f"KernelEngine(standardise={self.standardise!r}, dtype={self.dtype!r}, "

@@ -7,7 +7,7 @@ policy already fitted on it, then ``is_risky(X) -> bool array (n,)``. Selectors 
 """
 
 from shiv.selectors.ask_always import AskAlways
-from shiv.selectors.base import QuerySelector
+from shiv.selectors.base import QuerySelector, Selector
 from shiv.selectors.committee import QueryByCommittee
 from shiv.selectors.confidence import Confidence
 from shiv.selectors.mmd import MMD
@@ -24,4 +24,5 @@ __all__ = [
     "QueryByCommittee",
     "QuerySelector",
     "RandomQuery",
+    "Selector",
 ]

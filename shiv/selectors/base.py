@@ -9,11 +9,26 @@ and the policy already fitted on it and returns ``self``, and learned state ends
 from __future__ import annotations
 
 import numbers
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import NotFittedError
 from sklearn.utils.validation import check_is_fitted
+
+
+@runtime_checkable
+class Selector(Protocol):
+    """What the learner needs of a query selector: any object with these two methods.
+
+    ``fit(X, U, policy)`` learns from D = (X, U) and the policy fitted on it and returns
+    the selector; ``is_risky(X)`` says, state by state, whether to ask the supervisor.
+    Optional: ``explain(X)`` (one mask per reason) and ``diagnostics()`` (what the fit chose).
+    """
+
+    def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> Selector: ...
+
+    def is_risky(self, X: np.ndarray) -> np.ndarray: ...
 
 
 class QuerySelector(BaseEstimator):

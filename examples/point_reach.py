@@ -1,6 +1,9 @@
-"""A tiny continuous domain for learner tests: a point in the plane steered to a goal.
+"""A domain of your own, in 50 lines: a point in the plane steered to a goal.
 
-It is also the smallest example of the :class:`shiv.domains.base.ShivEnv` contract.
+The smallest example of the :class:`shiv.domains.base.ShivEnv` contract (a Gymnasium
+environment plus ``expert_action``, ``demo_action``, ``get_state``/``set_state`` and
+``episode_cost``); the README's "Use SHIV in your own loop" runs DAgger and SHIV on it, and
+the learner tests use it.
 """
 
 from __future__ import annotations
