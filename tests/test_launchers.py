@@ -3,9 +3,9 @@
 Each test runs the needle sweep at quick scale with one seed (three jobs: DAgger, SHIV and
 SHIV's random control) through ``reproduce`` with the launcher under test, checks the runs
 and the artifact, then re-runs the same sweep with the joblib launcher and checks that no
-run was recomputed: a run's identity is its resolved config, whichever launcher ran it. The tests need the
-``ray`` and ``slurm`` extras and are skipped without them; slow (CI runs them with
-``make test-slow``).
+run was recomputed: a run's identity is its resolved config, whichever launcher ran it.
+The tests need the ``ray`` and ``slurm`` extras and are skipped without them; they are
+slow (CI runs them with ``make test-slow``).
 """
 
 from __future__ import annotations
