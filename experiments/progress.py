@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import sys
 import threading
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -65,6 +66,7 @@ class SweepProgress:
         interval_s: float = 1.0,
         disable: bool | None = None,
         since: float | None = None,
+        log_every_s: float = 30.0,
     ) -> None:
         self.sweep_dirs = [(Path(d), int(n)) for d, n in sweep_dirs]
         self.since = since
@@ -75,6 +77,10 @@ class SweepProgress:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._bar: tqdm | None = None
+        self.log_every_s = log_every_s
+        self._stage = ""
+        self._started = time.monotonic()
+        self._last_line = self._started
 
     def __enter__(self) -> SweepProgress:
         done = count_finished(self.sweep_dirs, self.since)
@@ -92,6 +98,7 @@ class SweepProgress:
 
     def set_stage(self, text: str) -> None:
         """Show which sweep is running beside the bar."""
+        self._stage = text
         if self._bar is not None:
             self._bar.set_postfix_str(text, refresh=True)
 
@@ -108,7 +115,23 @@ class SweepProgress:
 
     def _poll(self) -> None:
         while not self._stop.wait(self.interval_s):
-            self.refresh()
+            done = self.refresh()
+            if self._bar is not None and self._bar.disable and self.log_every_s > 0:
+                self._log_line(done)
+
+    def _log_line(self, done: int) -> None:
+        """Without a terminal (no bar): a plain progress line every ``log_every_s`` seconds."""
+        now = time.monotonic()
+        if now - self._last_line < self.log_every_s:
+            return
+        self._last_line = now
+        elapsed = now - self._started
+        eta = f", about {elapsed / done * (self.total - done) / 60:.0f} min left" if done else ""
+        stage = f" ({self._stage})" if self._stage else ""
+        self.write(
+            f"{self.description}: {done}/{self.total} runs finished{stage}, "
+            f"{elapsed / 60:.1f} min elapsed{eta}"
+        )
 
     def __exit__(self, *exc: object) -> None:
         self._stop.set()

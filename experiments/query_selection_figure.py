@@ -95,6 +95,8 @@ def summarise(frame: pd.DataFrame) -> pd.DataFrame:
         for column in flag_columns(frame):
             rows[-1][f"{column}_mean"] = cell[column].mean()
     summary = pd.DataFrame(rows)
+    if "scale" in frame:
+        summary["scale"] = ",".join(sorted(frame["scale"].astype(str).unique()))
     rank = {name: i for i, name in enumerate(ORDER)}
     return summary.sort_values("selector", key=lambda s: s.map(rank).fillna(len(rank))).reset_index(
         drop=True
@@ -164,6 +166,13 @@ def plot_query_selection(csv_path: Path, png_path: Path) -> Path:
     for ax in (left, right):
         ax.set_xticks(x, labels, rotation=20, ha="right")
         ax.grid(axis="y", alpha=0.3)
+    footer = (
+        f"bars: mean over {int(summary['n_trials'].max())} tracks; error bars: +- one "
+        "standard error (the paper's: its reported standard errors)"
+    )
+    if "scale" in summary and (scale := str(summary["scale"].iloc[0])) != "paper":
+        footer += f"\nscale={scale}: a smoke test, too small to compare with the paper"
+    fig.text(0.01, -0.1, footer, fontsize=7, va="top", ha="left", color="0.3")
     return save_figure_atomic(fig, png_path)
 
 

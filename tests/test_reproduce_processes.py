@@ -154,3 +154,26 @@ def test_a_failed_reproduction_keeps_the_good_output_it_found(tmp_path, capsys):
         ]
     )
     assert logs.read_text().count("=== attempt started") == 2
+
+
+def test_progress_is_logged_in_plain_lines_without_a_terminal(tmp_path, capsys):
+    from shiv.experiments.progress import SweepProgress
+
+    sweep = tmp_path / "sweep"
+    run_dir = sweep / "seed0"
+    run_dir.mkdir(parents=True)
+    (run_dir / "results.csv").write_text("config_hash\nabc\n")
+    from shiv.run_identity import write_manifest
+
+    write_manifest(run_dir, "abc", 1, "iterations")
+    with SweepProgress(
+        [(sweep, 4)],
+        description="reproduce (quick)",
+        interval_s=0.02,
+        disable=True,
+        log_every_s=0.05,
+    ) as bar:
+        bar.set_stage("fig5_needle")
+        time.sleep(0.5)
+    err = capsys.readouterr().err
+    assert "reproduce (quick): 1/4 runs finished (fig5_needle)" in err
