@@ -231,6 +231,16 @@ def reduction_sentence(row: pd.Series, reduction_csv: Path, results: pd.DataFram
         f"{head['labels_dagger']:.0f}{interval}; paper: {fmt(row['paper'], q)})"
     )
     v = verdict(row)
+    if _finite(row["ci_low"]) and not row["ci_low"] <= row["ours"] <= row["ci_high"]:
+        share = head.get("boot_defined", float("nan"))
+        defined = f" ({100 * share:.0f} % of them)" if _finite(share) else ""
+        extra = (
+            f" Caution: the point estimate lies outside its interval. The interval comes from "
+            f"the resamples in which both mean curves reach {head['threshold']:.2f}{defined}, "
+            "and they mostly give another reduction: the level sits where a curve barely "
+            "reaches it, so the reduction-against-threshold figure below is the better guide."
+            + extra
+        )
     if v == "paper within our 95 % interval":
         return f"{text}; the paper's value lies within our 95 % interval." + extra
     return f"{text}: {v}." + extra

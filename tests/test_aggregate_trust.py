@@ -117,3 +117,38 @@ def test_cost_against_a_persons_seconds_is_drawn_when_a_person_labelled(tmp_path
     curves = pd.read_csv(tmp_path / "out" / "fig5_needle.csv")
     assert curves["supervisor_seconds_mean"].max() == 70.0
     assert (tmp_path / "out" / "fig5_needle_vs_supervisor_seconds.png").is_file()
+
+
+def test_report_warns_when_the_headline_lies_outside_its_interval(tmp_path):
+    from shiv.experiments.report import reduction_sentence
+
+    csv = tmp_path / "fig5_needle_reduction.csv"
+    pd.DataFrame(
+        [
+            {
+                "kind": "headline",
+                "threshold": 0.89,
+                "labels_shiv": 1327.0,
+                "labels_dagger": 1546.0,
+                "reduction": 0.142,
+                "ci_low": 0.196,
+                "ci_high": 0.622,
+                "boot_defined": 0.884,
+            },
+        ]
+    ).to_csv(csv, index=False)
+    row = pd.Series(
+        {
+            "quantity": "needle_query_reduction",
+            "paper": 67.0,
+            "ours": 14.2,
+            "ci_low": 19.6,
+            "ci_high": 62.2,
+            "scale": "paper",
+        }
+    )
+    text = reduction_sentence(row, csv, None)
+    assert "outside its interval" in text and "88 %" in text
+    inside = row.copy()
+    inside["ci_low"] = 10.0
+    assert "outside its interval" not in reduction_sentence(inside, csv, None)
