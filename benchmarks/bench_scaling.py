@@ -28,6 +28,7 @@ import numpy as np
 
 D_COLS = 2025
 MEMMAP_ABOVE = 200_000
+GEN_BLOCK = 5_000
 
 
 def hog_like_block(rng: np.random.Generator, n: int, centres, proj, weights) -> np.ndarray:
@@ -53,10 +54,11 @@ def make_data(n: int, seed: int, tmp: Path):
         )
     else:
         X = np.empty((total, D_COLS), dtype=np.float32)
-    for start in range(0, total, 50_000):
-        stop = min(start + 50_000, total)
+    # Small blocks, so that making the data does not set the peak the benchmark reports.
+    for start in range(0, total, GEN_BLOCK):
+        stop = min(start + GEN_BLOCK, total)
         X[start:stop] = hog_like_block(rng, stop - start, centres, proj, weights)
-    score = np.concatenate([X[s : s + 50_000] @ w for s in range(0, total, 50_000)])
+    score = np.concatenate([X[s : s + GEN_BLOCK] @ w for s in range(0, total, GEN_BLOCK)])
     U = (score > np.median(score)).astype(int)
     flip = rng.random(total) < 0.05
     U[flip] = 1 - U[flip]

@@ -241,3 +241,16 @@ def test_rounds_need_a_policy_before_selecting_and_matching_labels():
         rounds.aggregate(X[50:60], U[50:55])
     rounds.aggregate(X[50:60], U[50:60])
     assert len(rounds.X) == 60 and len(rounds.U) == 60
+
+
+def test_surrogate_loss_in_blocks_equals_one_predict(monkeypatch):
+    from shiv.selectors import losses
+
+    X, U, policy = separable(n=300)
+    whole = losses.surrogate_loss(policy, X, U)
+    monkeypatch.setattr(losses, "PREDICT_CHUNK", 64)
+    np.testing.assert_array_equal(losses.surrogate_loss(policy, X, U), whole)
+    Xr, Ur, ridge = regression_data(n=300)
+    np.testing.assert_allclose(
+        losses.surrogate_loss(ridge, Xr, Ur), np.abs(ridge.predict(Xr) - Ur), rtol=1e-12
+    )

@@ -28,10 +28,25 @@ def as_class_labels(values: np.ndarray, n: int, name: str) -> np.ndarray:
     return values
 
 
+#: Rows per ``predict`` call: scikit-learn converts its input to float64 first, which for a
+#: float32 D of 10^5 x 2,025 HOG values would be a 1.6 GB copy; blocks keep it a few MB.
+PREDICT_CHUNK = 8192
+
+
+def predict_in_chunks(policy: BaseEstimator, X: np.ndarray) -> np.ndarray:
+    """``policy.predict(X)`` block by block (same result: predictions are per row)."""
+    n = X.shape[0]
+    if n <= PREDICT_CHUNK:
+        return np.asarray(policy.predict(X))
+    return np.concatenate(
+        [np.asarray(policy.predict(X[i : i + PREDICT_CHUNK])) for i in range(0, n, PREDICT_CHUNK)]
+    )
+
+
 def surrogate_loss(policy: BaseEstimator, X: np.ndarray, U: np.ndarray) -> np.ndarray:
     """Per-state loss (n,): 0-1 if ``is_classifier(policy)``, else the L2 error."""
     n = X.shape[0]
-    predicted = policy.predict(X)
+    predicted = predict_in_chunks(policy, X)
     if is_classifier(policy):
         labels = as_class_labels(U, n, "U")
         return (as_class_labels(predicted, n, "policy.predict(X)") != labels).astype(np.float64)
