@@ -355,16 +355,23 @@ def test_selector_refuses_stale_shared_engine():
         shiv.is_risky(X[:3])
 
 
-def test_learner_style_growth_is_incremental_with_a_frozen_scale():
-    X, U, policy, novel, beside = fig2_toy(3)
-    engine = KernelEngine(standardise="frozen")
-    shiv = SHIV(1.0, 0.5, engine=engine).fit(X, U, policy)
-    rollout = np.vstack([novel, beside])
+def grow_like_the_learner(shiv: SHIV, X, U, rollout):
+    """Fit ``shiv`` on D, add the roll-out states it flags (labelled by the true rule) and
+    refit on the grown D, as one learner iteration does; returns (X1, U1, policy1, risky)."""
     risky = shiv.is_risky(rollout)
     X1 = np.vstack([X, rollout[risky]])
     U1 = np.r_[U, (rollout[risky][:, 0] > 0).astype(int)]
     policy1 = LinearSVC().fit(X1, U1)
     shiv.fit(X1, U1, policy1)
+    return X1, U1, policy1, risky
+
+
+def test_learner_style_growth_is_incremental_with_a_frozen_scale():
+    X, U, policy, novel, beside = fig2_toy(3)
+    engine = KernelEngine(standardise="frozen")
+    shiv = SHIV(1.0, 0.5, engine=engine).fit(X, U, policy)
+    rollout = np.vstack([novel, beside])
+    X1, U1, policy1, risky = grow_like_the_learner(shiv, X, U, rollout)
     assert engine.stats_["train_rows_reused"] == risky.sum()
     assert engine.stats_["train_rows_computed"] == len(X)
     fresh = SHIV(1.0, 0.5, engine=KernelEngine(standardise="frozen")).fit(X, U, policy)
@@ -376,10 +383,6 @@ def test_refitted_scale_gives_the_decisions_of_a_selector_fitted_on_the_grown_d_
     X, U, policy, novel, beside = fig2_toy(3)
     shiv = SHIV(1.0, 0.5).fit(X, U, policy)
     rollout = np.vstack([novel, beside])
-    risky = shiv.is_risky(rollout)
-    X1 = np.vstack([X, rollout[risky]])
-    U1 = np.r_[U, (rollout[risky][:, 0] > 0).astype(int)]
-    policy1 = LinearSVC().fit(X1, U1)
-    shiv.fit(X1, U1, policy1)
+    X1, U1, policy1, _ = grow_like_the_learner(shiv, X, U, rollout)
     alone = SHIV(1.0, 0.5).fit(X1, U1, policy1)
     np.testing.assert_array_equal(shiv.is_risky(rollout), alone.is_risky(rollout))

@@ -42,6 +42,14 @@ def _rbf(sqdist: np.ndarray, sigma: float) -> np.ndarray:
     return K
 
 
+def three_valued(decision: np.ndarray, tol: float) -> np.ndarray:
+    """Decision values as the paper's g(x): 1 above ``tol``, -1 below ``-tol``, else 0 (int8)."""
+    out = np.zeros(decision.shape[0], dtype=np.int8)
+    out[decision > tol] = 1
+    out[decision < -tol] = -1
+    return out
+
+
 @dataclass
 class NystroemMap:
     """One bandwidth's Nystroem map over the engine's landmarks.
@@ -134,11 +142,7 @@ class ApproxLevelSet:
         return query.features(self.sigma) @ self.coef + self.intercept
 
     def membership(self, query: ApproxQuery) -> np.ndarray:
-        dec = self.decision(query)
-        out = np.zeros(dec.shape[0], dtype=np.int8)
-        out[dec > self.tol] = 1
-        out[dec < -self.tol] = -1
-        return out
+        return three_valued(self.decision(query), self.tol)
 
 
 @dataclass(frozen=True)
@@ -168,11 +172,7 @@ class SubsetLevelSet:
         return _rbf(D, self.sigma) @ self.dual_coef + self.intercept
 
     def membership(self, query: ApproxQuery) -> np.ndarray:
-        dec = self.decision(query)
-        out = np.zeros(dec.shape[0], dtype=np.int8)
-        out[dec > self.tol] = 1
-        out[dec < -self.tol] = -1
-        return out
+        return three_valued(self.decision(query), self.tol)
 
 
 #: Level sets of at most this many rows are solved exactly on the approximate path too.

@@ -24,6 +24,7 @@ from shiv.kernels.approx import (
     SubsetLevelSet,
     fit_approx_level_set,
     fit_subset_level_set,
+    three_valued,
 )
 from shiv.kernels.engine import KernelEngine, rbf_from_sqdist
 
@@ -69,11 +70,7 @@ class LevelSet:
 
     def membership(self, sqdist_to_rows: np.ndarray) -> np.ndarray:
         """The paper's g(x) in {1, 0, -1} (int8) for each query row."""
-        dec = self.decision(sqdist_to_rows)
-        out = np.zeros(dec.shape[0], dtype=np.int8)
-        out[dec > self.tol] = 1
-        out[dec < -self.tol] = -1
-        return out
+        return three_valued(self.decision(sqdist_to_rows), self.tol)
 
 
 def fit_level_set(

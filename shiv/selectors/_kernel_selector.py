@@ -38,8 +38,8 @@ class KernelSelector(QuerySelector):
         self._engine_generation = engine.generation_
         return engine
 
-    def _query_sqdist(self, X: np.ndarray) -> np.ndarray:
-        """Squared distances (m, >= n_train_) of the standardised ``X`` to the engine's rows."""
+    def _checked_queries(self, X: np.ndarray) -> np.ndarray:
+        """``X`` validated against the fit, with the shared engine unchanged since then."""
         self._check_fitted("engine_")
         X = check_states(X, "X", self.n_features_in_)
         if self.engine_.generation_ != self._engine_generation:
@@ -47,16 +47,13 @@ class KernelSelector(QuerySelector):
                 f"the KernelEngine shared by this {type(self).__name__} was refitted on a "
                 "different data set since this selector was fitted; refit the selector"
             )
-        return self.engine_.query_sqdist(X)
+        return X
+
+    def _query_sqdist(self, X: np.ndarray) -> np.ndarray:
+        """Squared distances (m, >= n_train_) of the standardised ``X`` to the engine's rows."""
+        return self.engine_.query_sqdist(self._checked_queries(X))
 
     def _query(self, X: np.ndarray):
         """What the level sets score: squared distances to D (exact path) or the batch's
         distances to the Nystroem landmarks (:class:`shiv.kernels.approx.ApproxQuery`)."""
-        self._check_fitted("engine_")
-        X = check_states(X, "X", self.n_features_in_)
-        if self.engine_.generation_ != self._engine_generation:
-            raise RuntimeError(
-                f"the KernelEngine shared by this {type(self).__name__} was refitted on a "
-                "different data set since this selector was fitted; refit the selector"
-            )
-        return self.engine_.query(X)
+        return self.engine_.query(self._checked_queries(X))
