@@ -325,7 +325,9 @@ def to_markdown(table: pd.DataFrame) -> str:
         "Reduction: 1 - L_SHIV / L_DAgger at the highest normalised performance both mean "
         "curves reach (capped at 0.95), 95 % bootstrap interval over seeds; the default is "
         "computed on the ablation's seeds. Methods an ablation does not re-run are reused from "
-        "the main sweep.",
+        "the main sweep. No random control is run for the ablation rows: they compare each "
+        "reading with DAgger only, so they do not show that a reading's selection beats "
+        "asking as many states at random (the main figures do test that).",
     ]
     return "\n".join(lines)
 
