@@ -25,14 +25,14 @@ import numpy as np
 from hydra import compose, initialize_config_module
 from hydra.core.global_hydra import GlobalHydra
 
-from shiv.config import register_configs
+from shiv.app.config import register_configs
+from shiv.app.run import build_env, build_policy
 from shiv.kernels import KernelEngine
 from shiv.policies import fit_policy
 from shiv.rollout import policy_controller, rollout
-from shiv.run import build_env, build_policy, collect_demonstrations
 from shiv.seeding import derive_seed
 from shiv.selectors import MMD, SHIV, NoveltyOCSVM
-from shiv.supervisor import Supervisor, stack_controls
+from shiv.supervisor import Supervisor, collect_demonstrations, stack_controls
 
 
 def config(domain: str, seed: int):

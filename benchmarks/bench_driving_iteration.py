@@ -18,8 +18,8 @@ import time
 import numpy as np
 from hydra import compose, initialize_config_module
 
-from shiv.config import register_configs, validate
-from shiv.run import build_env, run
+from shiv.app.config import register_configs, validate
+from shiv.app.run import build_env, run
 
 PHASES = ["policy_fit", "rollout", "selector_fit", "selector_score", "supervisor"]
 

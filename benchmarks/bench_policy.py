@@ -28,7 +28,7 @@ from sklearn.base import clone
 from sklearn.svm import LinearSVC
 
 from shiv.domains.driving import DrivingEnv
-from shiv.gram_svm import GramCache, GramLinearSVC
+from shiv.policies.gram_svm import GramCache, GramLinearSVC
 
 
 def drive(env: DrivingEnv, seed: int, frames: int, policy=None) -> tuple[np.ndarray, np.ndarray]:

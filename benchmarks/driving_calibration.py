@@ -2,7 +2,7 @@
 
 Runs ``method=dagger`` (the paper's setting otherwise: linear SVM C = 0.01, 6 iterations,
 700-frame roll-outs) on each development track for the given overrides, through
-:func:`shiv.run.run` with Hydra's compose API (at most ``--jobs`` processes), then prints,
+:func:`shiv.app.run.run` with Hydra's compose API (at most ``--jobs`` processes), then prints,
 per iteration, the mean crashes C, the supervisor's C_sup, and the normalised performance
 in two forms, each with its standard error over tracks:
 
@@ -67,8 +67,8 @@ def run_seed(seed: int, overrides: list[str], out_dir: str) -> pd.DataFrame:
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
-    from shiv.config import register_configs, validate
-    from shiv.run import run
+    from shiv.app.config import register_configs, validate
+    from shiv.app.run import run
 
     register_configs()
     GlobalHydra.instance().clear()

@@ -26,10 +26,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from shiv.atomic import write_csv_atomic
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import learning_curves, reduction_table
 from shiv.experiments.sigma_table import summarise as sigma_summary
-from shiv.results import write_csv_atomic
 
 LEARNING_CURVE_ARTIFACTS = ("fig3_driving", "fig4_grasping", "fig5_needle")
 

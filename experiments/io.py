@@ -1,7 +1,7 @@
 """Finding and reading the results a sweep wrote, wherever its launcher put them.
 
 A run counts only when it is whole: its ``manifest.json`` (written last, see
-:mod:`shiv.run_identity`) vouches for the bytes and rows of its ``results.csv``. Any other
+:mod:`shiv.app.run_identity`) vouches for the bytes and rows of its ``results.csv``. Any other
 results file (no manifest: the run was killed or is still running; bytes that differ:
 truncated or edited; unreadable) is an error naming the file, or, with
 ``skip_unfinished=True``, left out with a warning and counted in ``frame.attrs``.
@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from shiv.results import RESULTS_FILE
-from shiv.run_identity import read_manifest, why_unfinished
+from shiv.app.results import RESULTS_FILE
+from shiv.app.run_identity import read_manifest, why_unfinished
 
 
 class UnfinishedRunError(ValueError):

@@ -20,6 +20,7 @@ from pathlib import Path
 import pandas as pd
 from matplotlib.figure import Figure
 
+from shiv.atomic import save_figure_atomic, write_csv_atomic
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import (
     N_BOOT,
@@ -30,7 +31,6 @@ from shiv.experiments.measures import (
     random_control_difference,
     reduction_table,
 )
-from shiv.results import save_figure_atomic, write_csv_atomic
 
 #: The paper's thresholds, reported besides the headline level.
 THRESHOLDS = PAPER_THRESHOLDS

@@ -20,8 +20,8 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
+from shiv.app.run_identity import REUSED_FILE
 from shiv.experiments.io import find_results
-from shiv.run_identity import REUSED_FILE
 
 
 def _finished_since(results: Path, since: float | None) -> bool:

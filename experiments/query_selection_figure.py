@@ -18,10 +18,10 @@ import pandas as pd
 from matplotlib import colormaps
 from matplotlib.figure import Figure
 
+from shiv.atomic import save_figure_atomic, write_csv_atomic
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import N_BOOT, bootstrap_mean
 from shiv.experiments.reference import paper_values
-from shiv.results import save_figure_atomic, write_csv_atomic
 
 #: The paper's order of the bars (Fig. 6) and how each selector is labelled.
 ORDER = ["confidence", "mmd", "qbc", "novelty", "shiv"]

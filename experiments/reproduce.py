@@ -13,7 +13,7 @@ directory ``<out>/sweeps/<scale>/ablations/<name>``.
 
 Resuming: every sweep writes to a fixed directory ``<out>/sweeps/<scale>/<artifact>`` with
 job subdirectories named after the swept values, and a run that finds a ``results.csv`` of
-its own config hash there returns it without recomputing (:mod:`shiv.run_identity`).
+its own config hash there returns it without recomputing (:mod:`shiv.app.run_identity`).
 Results are written atomically as a run's last step and aggregation reads nothing else, so a
 killed reproduction leaves only finished runs behind, and re-running the same command
 computes just the missing ones and writes the same artifacts. Runs of another scale or seed
@@ -43,12 +43,12 @@ import pandas as pd
 import yaml
 from filelock import FileLock, Timeout
 
+from shiv.app.memory import prefer_small_pages
 from shiv.experiments.ablations import ABLATIONS, Ablation, ablation_table, write_ablation_table
 from shiv.experiments.artifacts import aggregate
 from shiv.experiments.progress import SweepProgress
 from shiv.experiments.report import write_report
 from shiv.experiments.summary import build_summary, write_summary
-from shiv.memory import prefer_small_pages
 
 SWEEPS = (
     "fig3_driving",

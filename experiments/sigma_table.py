@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from shiv.atomic import write_csv_atomic
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import pad_runs, with_performance
 from shiv.experiments.reference import paper_values
-from shiv.results import write_csv_atomic
 
 SIGMA = "method.sigma"
 

@@ -30,13 +30,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from shiv.atomic import write_csv_atomic
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import N_BOOT, PAPER_THRESHOLDS, bootstrap_mean, pad_runs
 from shiv.experiments.query_selection_figure import ORDER as FIG6_SELECTORS
 from shiv.experiments.query_selection_figure import random_advantage
 from shiv.experiments.reference import paper_values
 from shiv.experiments.sigma_table import SIGMA, summarise
-from shiv.results import write_csv_atomic
 
 COLUMNS = ["artifact", "quantity", "paper", "ours", "ci_low", "ci_high", "scale"]
 LEARNING_CURVES = {

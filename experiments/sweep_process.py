@@ -24,7 +24,7 @@ def main() -> None:
     if os.getpgrp() == os.getpid():  # only as a group leader: never kill a caller's group
         for sig in (signal.SIGTERM, signal.SIGHUP):
             signal.signal(sig, _kill_group)
-    from shiv.app import main as shiv_run
+    from shiv.app.main import main as shiv_run
 
     sys.argv[0] = "shiv-run"
     shiv_run()

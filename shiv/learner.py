@@ -19,11 +19,11 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from shiv.domains.base import ShivEnv
+from shiv.policies.losses import surrogate_loss
 from shiv.rollout import Trajectory, policy_controller, rollout
 from shiv.rounds import LearningRounds
 from shiv.seeding import derive_seed
 from shiv.selectors.base import Selector
-from shiv.selectors.losses import surrogate_loss
 from shiv.supervisor import LabelRequest, Supervisor, stack_controls
 
 log = logging.getLogger(__name__)

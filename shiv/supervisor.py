@@ -2,7 +2,7 @@
 
 :class:`Supervisor` is the scripted one (``supervisor=scripted``, the default): it labels a
 snapshot with ``env.expert_action()``. ``supervisor=human`` puts a person in its place
-(:mod:`shiv.human`); :func:`build_oracles` gives a run the ones its config names. Every
+(:mod:`shiv.human`); :func:`shiv.app.run.build_oracles` gives a run the ones its config names. Every
 supervisor answers ``label(snapshots, request)`` with one control per snapshot (None where a
 person skipped the state), counts the labels it gave in ``queries`` and reports in
 ``last_seconds`` a person's time on the last call: their seconds in the window, and 0 for
@@ -14,12 +14,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from shiv.domains.base import ShivEnv
+from shiv.rollout import rollout
+from shiv.seeding import derive_seed
 
 
 @dataclass(frozen=True)
@@ -62,34 +63,22 @@ def stack_controls(controls: Sequence[Any]) -> np.ndarray:
     return arr.astype(np.int64) if np.issubdtype(arr.dtype, np.integer) else arr.astype(float)
 
 
-def build_oracles(
-    cfg: Any, env: ShivEnv, run_dir: str | Path, config_hash: str = "", person: Any = None
-) -> tuple[Any, Any]:
-    """The run's supervisor and its human demonstrator (None: the env's ``demo_action``).
+def collect_demonstrations(env: ShivEnv, episodes: int, horizon: int, seed: int):
+    """D0: ``episodes`` demonstrations of up to ``horizon`` steps by the demonstrator."""
+    X, U = [], []
+    for e in range(episodes):
+        demo = rollout(env, lambda _obs: env.demo_action(), horizon, derive_seed(seed, "demo", e))
+        X.append(demo.features)
+        U.extend(demo.controls)
+    return np.vstack(X), stack_controls(U)
 
-    ``person`` stands in for the person at the keys (tests: a
-    :class:`shiv.human.person.ScriptedPerson`); without it ``supervisor.person=scripted``
-    makes one.
-    """
-    settings = cfg.get("supervisor") or {"name": "scripted"}
-    human_supervisor = settings.get("name", "scripted") == "human"
-    human_demonstrator = cfg.get("demonstrator", "scripted") == "human"
-    if not (human_supervisor or human_demonstrator):
-        return Supervisor(env), None
-    from shiv.config import ConfigError
-    from shiv.human import availability_problem
 
-    if (problem := availability_problem()) is not None:
-        raise ConfigError(problem)
-    from shiv.human.supervisor import human_oracles
-
-    supervisor, demonstrator = human_oracles(
-        env,
-        run_dir,
-        settings,
-        supervisor=human_supervisor,
-        demonstrator=human_demonstrator,
-        config_hash=config_hash,
-        person=person,
-    )
-    return supervisor or Supervisor(env), demonstrator
+def supervisor_cost(env: ShivEnv, episodes: int, horizon: int, seed: int) -> float:
+    """C_sup: the supervisor's mean cost when it drives the roll-outs itself."""
+    costs = [
+        rollout(
+            env, lambda _obs: env.expert_action(), horizon, derive_seed(seed, "rollout", e)
+        ).cost
+        for e in range(episodes)
+    ]
+    return float(np.mean(costs))

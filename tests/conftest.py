@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
@@ -11,9 +12,12 @@ import pytest
 from hydra import compose, initialize_config_module
 from hydra.core.global_hydra import GlobalHydra
 
-from shiv.config import register_configs
+from shiv.app.config import register_configs
 
 sys.path.insert(0, str(Path(__file__).parent))
+
+# The labelling-window tests need the optional extra (pip install -e '.[human]').
+collect_ignore = [] if importlib.util.find_spec("pygame") else ["test_human_supervisor.py"]
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 
 
@@ -34,7 +38,7 @@ def compose_cfg():
 def shiv_run_command() -> list[str]:
     """The installed ``shiv-run`` beside this interpreter (or the module as a fallback)."""
     script = Path(sys.executable).parent / "shiv-run"
-    return [str(script)] if script.exists() else [sys.executable, "-m", "shiv.app"]
+    return [str(script)] if script.exists() else [sys.executable, "-m", "shiv.app.main"]
 
 
 @pytest.fixture

@@ -5,10 +5,10 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
+from shiv.app.run_identity import write_manifest
 from shiv.experiments.cli import main as aggregate_main
 from shiv.experiments.io import UnfinishedRunError, load_results
 from shiv.experiments.measures import can_normalise, pad_runs
-from shiv.run_identity import write_manifest
 
 
 def write_run(directory, method, seed, costs, ended_by="iterations"):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from shiv.config import ConfigError, validate
+from shiv.app.config import ConfigError, validate
 
 
 def test_kernel_config_approx_is_validated(compose_cfg):

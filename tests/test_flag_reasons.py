@@ -9,7 +9,7 @@ import pytest
 from sklearn.kernel_ridge import KernelRidge
 from test_selectors import fig2_toy, separable
 
-from shiv.config import ConfigError, validate
+from shiv.app.config import ConfigError, validate
 from shiv.selectors import (
     MMD,
     SHIV,
@@ -161,7 +161,7 @@ def test_random_query_refuses_bad_parameters(params, match):
 
 
 def test_a_run_writes_why_it_asked_and_the_random_control_matches_it(compose_cfg, tmp_path):
-    from shiv.run import run
+    from shiv.app.run import run
 
     base = ["domain=needle", "scale=quick", "progress=false", "pictures=false", "seed=2"]
     shiv = run(compose_cfg([*base, "method=shiv"]), output_dir=tmp_path / "shiv" / "seed2")
@@ -244,7 +244,7 @@ def test_rounds_need_a_policy_before_selecting_and_matching_labels():
 
 
 def test_surrogate_loss_in_blocks_equals_one_predict(monkeypatch):
-    from shiv.selectors import losses
+    from shiv.policies import losses
 
     X, U, policy = separable(n=300)
     whole = losses.surrogate_loss(policy, X, U)

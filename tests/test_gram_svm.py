@@ -11,7 +11,7 @@ from sklearn.base import clone
 from sklearn.svm import SVC, LinearSVC
 
 from shiv.domains.driving import DrivingEnv
-from shiv.gram_svm import GramCache, GramLinearSVC
+from shiv.policies.gram_svm import GramCache, GramLinearSVC
 
 
 def blobs(n: int, d: int, k: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

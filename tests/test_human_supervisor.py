@@ -13,14 +13,13 @@ import pytest
 from hydra import compose, initialize_config_module
 from hydra.core.global_hydra import GlobalHydra
 
-pytest.importorskip("pygame", reason="the optional extra: pip install -e '.[human]'")
-
-from shiv.config import ConfigError, register_configs, validate  # noqa: E402
-from shiv.human import availability_problem  # noqa: E402
-from shiv.human.person import ScriptedPerson  # noqa: E402
-from shiv.human.store import LABELS_FILE, LabelStore, StoreMismatch  # noqa: E402
-from shiv.run import build_env, collect_demonstrations, run  # noqa: E402
-from shiv.run_identity import MANIFEST_FILE  # noqa: E402
+from shiv.app.config import ConfigError, register_configs, validate
+from shiv.app.run import build_env, run
+from shiv.app.run_identity import MANIFEST_FILE
+from shiv.human import availability_problem
+from shiv.human.person import ScriptedPerson
+from shiv.human.store import LABELS_FILE, LabelStore, StoreMismatch
+from shiv.supervisor import collect_demonstrations
 
 DRIVING = [
     "domain=driving",

@@ -9,7 +9,7 @@ from sklearn.kernel_ridge import KernelRidge
 
 from shiv.learner import OnlineLearner
 from shiv.rollout import rollout
-from shiv.run import collect_demonstrations, supervisor_cost
+from shiv.supervisor import collect_demonstrations, supervisor_cost
 
 
 class FlagEvery:

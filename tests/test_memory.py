@@ -10,8 +10,8 @@ import sys
 import pytest
 
 GET = "numpy._core.multiarray._get_madvise_hugepage()"
-APP = f"import numpy, shiv.memory; shiv.memory.prefer_small_pages(); print({GET})"
-LIBRARY = f"import numpy; before = {GET}; import shiv, shiv.run; print(before == {GET})"
+APP = f"import numpy, shiv.app.memory; shiv.app.memory.prefer_small_pages(); print({GET})"
+LIBRARY = f"import numpy; before = {GET}; import shiv, shiv.app.run; print(before == {GET})"
 
 
 def probe(code: str, env_value: str | None) -> str:

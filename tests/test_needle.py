@@ -176,8 +176,8 @@ def test_rollout_picture(tmp_path) -> None:
 
 
 def test_the_picture_shows_where_the_cost_is_measured(tmp_path) -> None:
+    from shiv.app.run import visited_states
     from shiv.rollout import rollout
-    from shiv.run import visited_states
 
     env = NeedleEnv(trial_seed=3, horizon=30)
     trajectory = rollout(env, lambda _obs: env.expert_action(), 30, seed=1)

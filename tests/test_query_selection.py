@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shiv.config import ConfigError, validate
-from shiv.query_selection import run_query_selection
+from shiv.app.config import ConfigError, validate
+from shiv.app.query_selection import run_query_selection
 
 
 def test_query_selection_scores_every_selector(compose_cfg, tmp_path):

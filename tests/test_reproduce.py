@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from shiv.app.run_identity import MANIFEST_FILE, write_manifest
 from shiv.experiments.ablations import ABLATIONS, BY_NAME, ablation_table, eps_sentence
 from shiv.experiments.ablations import to_markdown as ablation_markdown
 from shiv.experiments.artifacts import aggregate
@@ -38,7 +39,6 @@ from shiv.experiments.reproduce import (
     progress_dirs,
 )
 from shiv.experiments.summary import COLUMNS, build_summary
-from shiv.run_identity import MANIFEST_FILE, write_manifest
 
 QUANTITIES = (
     [
@@ -544,8 +544,8 @@ def test_an_unreached_headline_threshold_has_no_interval_in_the_summary(tmp_path
 def test_progress_counts_only_runs_finished_or_reused_by_this_reproduction(tmp_path):
     import os
 
+    from shiv.app.run_identity import mark_reused
     from shiv.experiments.progress import count_finished
-    from shiv.run_identity import mark_reused
 
     sweep = tmp_path / "sweep"
     stale, reused, fresh = (sweep / name for name in ("stale", "reused", "fresh"))
@@ -569,9 +569,9 @@ def test_progress_counts_only_runs_finished_or_reused_by_this_reproduction(tmp_p
 def test_reusing_a_finished_run_leaves_its_results_untouched_and_marks_it(tmp_path):
     from hydra import compose, initialize_config_module
 
-    from shiv.config import register_configs
-    from shiv.run import run
-    from shiv.run_identity import REUSED_FILE
+    from shiv.app.config import register_configs
+    from shiv.app.run import run
+    from shiv.app.run_identity import REUSED_FILE
 
     register_configs()
     with initialize_config_module(config_module="shiv.conf", version_base=None):

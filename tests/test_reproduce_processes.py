@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from shiv.app.run_identity import MANIFEST_FILE
 from shiv.experiments.reproduce import main
-from shiv.run_identity import MANIFEST_FILE
 
 LINUX = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
 
@@ -163,7 +163,7 @@ def test_progress_is_logged_in_plain_lines_without_a_terminal(tmp_path, capsys):
     run_dir = sweep / "seed0"
     run_dir.mkdir(parents=True)
     (run_dir / "results.csv").write_text("config_hash\nabc\n")
-    from shiv.run_identity import write_manifest
+    from shiv.app.run_identity import write_manifest
 
     write_manifest(run_dir, "abc", 1, "iterations")
     with SweepProgress(

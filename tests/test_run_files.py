@@ -10,9 +10,9 @@ import stat
 import pandas as pd
 import pytest
 
-from shiv.results import write_csv_atomic
-from shiv.run import run
-from shiv.run_identity import MANIFEST_FILE, why_unfinished
+from shiv.app.run import run
+from shiv.app.run_identity import MANIFEST_FILE, why_unfinished
+from shiv.atomic import write_csv_atomic
 
 QUICK = ["domain=needle", "method=shiv", "scale=quick", "progress=false", "seed=1"]
 

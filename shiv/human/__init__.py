@@ -13,6 +13,10 @@ import sys
 
 INSTALL = "pip install -e '.[human]'"
 
+# pygame prints a banner on import unless asked not to; every module of this package that
+# imports pygame is imported after this line.
+os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
 
 def availability_problem() -> str | None:
     """None if a labelling window can open here, else one line saying what to do."""

@@ -12,17 +12,14 @@ Keys in every domain (the domain's own keys are in :mod:`shiv.human.ui`):
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 from typing import Any
 
-os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+import numpy as np
+import pygame
 
-import numpy as np  # noqa: E402
-import pygame  # noqa: E402
-
-from shiv.human.ui import PAD_A, PAD_BACK, PAD_X, PAD_Y  # noqa: E402
+from shiv.human.ui import PAD_A, PAD_BACK, PAD_X, PAD_Y
 
 QUIT_KEYS = (pygame.K_ESCAPE, pygame.K_q)
 UNDO_KEYS = (pygame.K_BACKSPACE, pygame.K_z)

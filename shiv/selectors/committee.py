@@ -8,8 +8,8 @@ from itertools import combinations
 import numpy as np
 from sklearn.base import BaseEstimator, clone, is_classifier
 
+from shiv.policies.losses import as_class_labels, as_control_matrix, surrogate_loss
 from shiv.selectors.base import QuerySelector, check_fraction, check_states, check_training_data
-from shiv.selectors.losses import as_class_labels, as_control_matrix, surrogate_loss
 
 
 class _ConstantClassifier:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import BaseEstimator, is_classifier
 
+from shiv.policies.losses import as_class_labels
 from shiv.selectors.base import QuerySelector, check_states, check_training_data
-from shiv.selectors.losses import as_class_labels
 
 
 class Confidence(QuerySelector):

@@ -8,9 +8,9 @@ import numpy as np
 from sklearn.base import BaseEstimator, is_classifier
 
 from shiv.kernels import KernelEngine, LevelSet, fit_level_set
+from shiv.policies.losses import surrogate_loss
 from shiv.selectors._kernel_selector import KernelSelector
 from shiv.selectors.base import check_fraction, check_positive, check_training_data
-from shiv.selectors.losses import surrogate_loss
 
 #: How the carve-out set D_r is chosen: Eq. 4 as the paper writes it, or as the authors'
 #: grasping code (B) effectively ran it.

@@ -15,7 +15,7 @@ def save_tip_path(path: np.ndarray, goal: np.ndarray, out_file: Path) -> Path:
     """
     from matplotlib.figure import Figure
 
-    from shiv.results import save_figure_atomic
+    from shiv.atomic import save_figure_atomic
 
     path = np.asarray(path, dtype=float).reshape(-1, 3)
     fig = Figure(figsize=(12, 4))

@@ -23,7 +23,8 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 import shiv
-from shiv.results import RESULTS_FILE, write_text_atomic
+from shiv.app.results import RESULTS_FILE
+from shiv.atomic import write_text_atomic
 
 log = logging.getLogger(__name__)
 

@@ -13,8 +13,8 @@ import yaml
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from shiv.config import ConfigError, register_configs, validate
-from shiv.memory import prefer_small_pages
+from shiv.app.config import ConfigError, register_configs, validate
+from shiv.app.memory import prefer_small_pages
 
 register_configs()
 # Our conf/hydra/launcher/ray.yaml extends the plugin's schema on purpose (local Ray by default).
@@ -40,11 +40,11 @@ def _hydra_main(cfg: DictConfig) -> float:
         _remove_empty_run_dir(Path(HydraConfig.get().runtime.output_dir))
         sys.exit(2)
     if cfg.experiment == "query_selection":
-        from shiv.query_selection import run_query_selection
+        from shiv.app.query_selection import run_query_selection
 
         run_query_selection(cfg)
         return float("nan")
-    from shiv.run import run
+    from shiv.app.run import run
 
     results = run(cfg)
     return float(results["cost"].iloc[-1])

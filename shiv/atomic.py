@@ -1,6 +1,6 @@
-"""Writing a run's results: a tidy CSV written atomically and a PNG drawn from that CSV.
+"""Atomic file writes: every file the project writes goes through here.
 
-Every file goes through a uniquely named temporary file in the target directory and a
+Each file goes through a uniquely named temporary file in the target directory and a
 rename, so a crash, a kill or a full disk leaves either the previous file or none (never a
 truncated one) and no temporary file behind; the result gets ordinary permissions (0666
 less the umask), so others on a shared file system can read it.
@@ -16,8 +16,6 @@ from typing import IO
 
 import pandas as pd
 from matplotlib.figure import Figure
-
-RESULTS_FILE = "results.csv"
 
 
 def _umask() -> int:
@@ -67,18 +65,3 @@ def save_figure_atomic(fig: Figure, path: Path) -> Path:
             import matplotlib.pyplot as plt
 
             plt.close(fig)
-
-
-def plot_run(csv_path: Path, png_path: Path) -> Path:
-    """Cost of each iteration's policy against the states labelled so far, from the CSV."""
-    frame = pd.read_csv(csv_path)
-    fig = Figure(figsize=(5.5, 3.8))
-    ax = fig.subplots()
-    ax.plot(frame["states_labeled"], frame["cost"], marker="o", label=str(frame["method"].iloc[0]))
-    ax.axhline(frame["supervisor_cost"].iloc[0], color="k", ls="--", lw=1, label="supervisor")
-    ax.set_xlabel("states labelled (online queries)")
-    ax.set_ylabel("cost of the roll-out")
-    ax.set_title(f"{frame['domain'].iloc[0]}, seed {frame['seed'].iloc[0]}")
-    ax.legend()
-    ax.grid(alpha=0.3)
-    return save_figure_atomic(fig, png_path)

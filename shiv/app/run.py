@@ -18,20 +18,20 @@ import pandas as pd
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from shiv.config import ConfigError
-from shiv.domains.base import ShivEnv
-from shiv.learner import OnlineLearner
-from shiv.results import RESULTS_FILE, plot_run, write_csv_atomic
-from shiv.rollout import rollout
-from shiv.run_identity import (
+from shiv.app.config import ConfigError
+from shiv.app.results import RESULTS_FILE, plot_run
+from shiv.app.run_identity import (
     config_fingerprint,
     finished_results,
     mark_reused,
     why_unfinished,
     write_manifest,
 )
+from shiv.atomic import write_csv_atomic
+from shiv.domains.base import ShivEnv
+from shiv.learner import OnlineLearner
 from shiv.seeding import derive_seed
-from shiv.supervisor import build_oracles, stack_controls
+from shiv.supervisor import Supervisor, collect_demonstrations, supervisor_cost
 
 log = logging.getLogger(__name__)
 
@@ -64,7 +64,7 @@ def build_policy(cfg: DictConfig) -> Any:
     if "random_state" in params and params["random_state"] is None:
         estimator.set_params(random_state=derive_seed(int(cfg.seed), "policy"))
     if "gram_cache" in estimator.get_params():
-        from shiv.gram_svm import GramCache
+        from shiv.policies.gram_svm import GramCache
 
         estimator.set_params(gram_cache=GramCache())
     return estimator
@@ -95,25 +95,37 @@ def build_selector(cfg: DictConfig, env: ShivEnv) -> Any:
     return make_selector(cfg.method, build_engine(cfg, env), int(cfg.seed))
 
 
-def collect_demonstrations(env: ShivEnv, episodes: int, horizon: int, seed: int):
-    """D0: ``episodes`` demonstrations of up to ``horizon`` steps by the demonstrator."""
-    X, U = [], []
-    for e in range(episodes):
-        demo = rollout(env, lambda _obs: env.demo_action(), horizon, derive_seed(seed, "demo", e))
-        X.append(demo.features)
-        U.extend(demo.controls)
-    return np.vstack(X), stack_controls(U)
+def build_oracles(
+    cfg: Any, env: ShivEnv, run_dir: str | Path, config_hash: str = "", person: Any = None
+) -> tuple[Any, Any]:
+    """The run's supervisor and its human demonstrator (None: the env's ``demo_action``).
 
+    ``person`` stands in for the person at the keys (tests: a
+    :class:`shiv.human.person.ScriptedPerson`); without it ``supervisor.person=scripted``
+    makes one.
+    """
+    settings = cfg.get("supervisor") or {"name": "scripted"}
+    human_supervisor = settings.get("name", "scripted") == "human"
+    human_demonstrator = cfg.get("demonstrator", "scripted") == "human"
+    if not (human_supervisor or human_demonstrator):
+        return Supervisor(env), None
+    from shiv.app.config import ConfigError
+    from shiv.human import availability_problem
 
-def supervisor_cost(env: ShivEnv, episodes: int, horizon: int, seed: int) -> float:
-    """C_sup: the supervisor's mean cost when it drives the roll-outs itself."""
-    costs = [
-        rollout(
-            env, lambda _obs: env.expert_action(), horizon, derive_seed(seed, "rollout", e)
-        ).cost
-        for e in range(episodes)
-    ]
-    return float(np.mean(costs))
+    if (problem := availability_problem()) is not None:
+        raise ConfigError(problem)
+    from shiv.human.supervisor import human_oracles
+
+    supervisor, demonstrator = human_oracles(
+        env,
+        run_dir,
+        settings,
+        supervisor=human_supervisor,
+        demonstrator=human_demonstrator,
+        config_hash=config_hash,
+        person=person,
+    )
+    return supervisor or Supervisor(env), demonstrator
 
 
 def parameter_columns(cfg: DictConfig) -> dict[str, Any]:
@@ -313,5 +325,5 @@ def draw_best_effort(out: Path, *draws: Callable[[], object]) -> None:
     for draw in draws:
         try:
             draw()
-        except Exception as err:  # noqa: BLE001 - pictures are optional, results are not
+        except Exception as err:  # pictures are optional, results are not
             log.warning("%s: a picture could not be written (%s: %s)", out, type(err).__name__, err)

@@ -21,29 +21,29 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 from sklearn.base import is_classifier
 
-from shiv.config import METHOD_SCHEMAS
-from shiv.policies import fit_policy
-from shiv.results import RESULTS_FILE, write_csv_atomic
-from shiv.rollout import policy_controller, rollout
-from shiv.rounds import explain
-from shiv.run import (
+from shiv.app.config import METHOD_SCHEMAS
+from shiv.app.results import RESULTS_FILE
+from shiv.app.run import (
     DIAGNOSTIC_COLUMNS,
     build_engine,
     build_env,
     build_policy,
-    collect_demonstrations,
     make_selector,
     parameter_columns,
 )
-from shiv.run_identity import (
+from shiv.app.run_identity import (
     config_fingerprint,
     finished_results,
     mark_reused,
     write_manifest,
 )
+from shiv.atomic import write_csv_atomic
+from shiv.policies import fit_policy
+from shiv.policies.losses import surrogate_loss
+from shiv.rollout import policy_controller, rollout
+from shiv.rounds import explain
 from shiv.seeding import derive_seed
-from shiv.selectors.losses import surrogate_loss
-from shiv.supervisor import Supervisor, stack_controls
+from shiv.supervisor import Supervisor, collect_demonstrations, stack_controls
 
 
 def selector_from_schema(cfg: DictConfig, name: str, engine: Any) -> Any:
