@@ -1,7 +1,58 @@
 """shiv: online learning from demonstration with DAgger and SHIV (Laskey et al., ICRA 2016).
 
+The public API, for a loop of your own (README, "Use SHIV in your own loop"):
+
+- :class:`OnlineLearner` runs the whole online loop (paper Algorithm 1 with a selector);
+  :class:`LearningRounds` gives the same loop one round at a time, for an outside driver.
+- Selectors (paper Sec. IV, VI-B): :class:`SHIV`, :class:`AskAlways` (DAgger),
+  :class:`RandomQuery`, :class:`NoveltyOCSVM`, :class:`MMD`, :class:`Confidence`,
+  :class:`QueryByCommittee`; any object with ``fit(X, U, policy) -> self`` and
+  ``is_risky(X)`` satisfies the :class:`Selector` protocol.
+- :class:`KernelEngine` shares one cache of squared distances among kernel selectors.
+- :class:`Supervisor`, :func:`collect_demonstrations` and :func:`rollout` work on any
+  :class:`ShivEnv` (a Gymnasium environment with a supervisor and snapshots).
+
 Importing the library changes nothing global: the application's entry points (``shiv-run``,
-the reproduction) apply :func:`shiv.app.memory.prefer_small_pages` themselves.
+the reproduction) apply :func:`shiv.app.memory.prefer_small_pages` themselves. The Hydra
+application lives in :mod:`shiv.app`; nothing here imports it.
 """
 
+from shiv.domains.base import ShivEnv
+from shiv.kernels import KernelEngine
+from shiv.learner import IterationResult, OnlineLearner
+from shiv.rollout import Trajectory, rollout
+from shiv.rounds import LearningRounds
+from shiv.selectors import (
+    MMD,
+    SHIV,
+    AskAlways,
+    Confidence,
+    NoveltyOCSVM,
+    QueryByCommittee,
+    RandomQuery,
+    Selector,
+)
+from shiv.supervisor import LabelRequest, Supervisor, collect_demonstrations
+
 __version__ = "0.1.0"
+
+__all__ = [
+    "MMD",
+    "SHIV",
+    "AskAlways",
+    "Confidence",
+    "IterationResult",
+    "KernelEngine",
+    "LabelRequest",
+    "LearningRounds",
+    "NoveltyOCSVM",
+    "OnlineLearner",
+    "QueryByCommittee",
+    "RandomQuery",
+    "Selector",
+    "ShivEnv",
+    "Supervisor",
+    "Trajectory",
+    "collect_demonstrations",
+    "rollout",
+]
