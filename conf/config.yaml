@@ -20,6 +20,7 @@ hydra:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}
   job:
+    name: shiv-run  # the log file's name, whatever module holds the entry point
     chdir: false
   help:
     app_name: shiv-run

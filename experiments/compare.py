@@ -1,0 +1,126 @@
+"""``python -m shiv.experiments.compare A B``: do two reproductions hold the same results?
+
+Compares every file below two output directories of ``make reproduce-paper`` (or two sweep
+directories): byte for byte, and for CSVs value for value once the columns that record *how*
+a run went rather than *what* it found are set aside (wall-clock times, and ``config_hash``,
+which includes the code's fingerprint and so changes with any edit). Files that name the
+machine, the output path or the attempt are skipped: Hydra's ``.hydra/`` records,
+``multirun.yaml``, the log files, and the manifests (whose digests cover the time columns).
+Exit status 0 when every compared file agrees, 1 otherwise, so a restructure or a refactor
+can be checked with one command::
+
+    make reproduce-paper SCALE=quick OUT=/tmp/before   # on the old commit
+    make reproduce-paper SCALE=quick OUT=/tmp/after    # on the new one
+    python -m shiv.experiments.compare /tmp/before /tmp/after
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+#: Columns that describe the run's circumstances, not its results.
+CIRCUMSTANCE_COLUMNS = ("wall_time_s", "config_hash")
+#: Path parts and file names that record the machine, the paths or the attempt.
+SKIPPED_PARTS = ("logs", ".hydra")
+SKIPPED_NAMES = ("multirun.yaml", "manifest.json")
+
+
+def is_circumstance(column: str) -> bool:
+    """True for a column that records how long a phase took or which code ran it."""
+    return column.startswith("time_") or column in CIRCUMSTANCE_COLUMNS
+
+
+def compared_files(root: Path) -> set[Path]:
+    """Every file below ``root`` that holds results, relative to ``root``."""
+    return {
+        p.relative_to(root)
+        for p in root.rglob("*")
+        if p.is_file()
+        and not any(part in SKIPPED_PARTS for part in p.relative_to(root).parts)
+        and p.name not in SKIPPED_NAMES
+        and not p.name.endswith((".tmp", ".log"))
+    }
+
+
+def same_values(a: Path, b: Path) -> bool:
+    """Two CSVs with the same columns and equal values outside the circumstance columns."""
+    try:
+        fa, fb = pd.read_csv(a), pd.read_csv(b)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
+        return False
+    if list(fa.columns) != list(fb.columns):
+        return False
+    kept = [c for c in fa.columns if not is_circumstance(c)]
+    return fa[kept].equals(fb[kept])
+
+
+@dataclass
+class Comparison:
+    """What agreed and what did not between two output directories."""
+
+    identical: list[Path] = field(default_factory=list)
+    same_but_times: list[Path] = field(default_factory=list)
+    different: list[Path] = field(default_factory=list)
+    only_a: list[Path] = field(default_factory=list)
+    only_b: list[Path] = field(default_factory=list)
+
+    @property
+    def agree(self) -> bool:
+        return not (self.different or self.only_a or self.only_b)
+
+
+def compare(a: str | Path, b: str | Path) -> Comparison:
+    """Compare the result files below ``a`` and ``b`` (see the module docstring)."""
+    a, b = Path(a), Path(b)
+    for root in (a, b):
+        if not root.is_dir():
+            raise FileNotFoundError(f"{root} is not a directory")
+    files_a, files_b = compared_files(a), compared_files(b)
+    out = Comparison(only_a=sorted(files_a - files_b), only_b=sorted(files_b - files_a))
+    for rel in sorted(files_a & files_b):
+        if (a / rel).read_bytes() == (b / rel).read_bytes():
+            out.identical.append(rel)
+        elif rel.suffix == ".csv" and same_values(a / rel, b / rel):
+            out.same_but_times.append(rel)
+        else:
+            out.different.append(rel)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the comparison; exit 0 when the two directories hold the same results."""
+    parser = argparse.ArgumentParser(
+        prog="python -m shiv.experiments.compare", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("a", type=Path)
+    parser.add_argument("b", type=Path)
+    args = parser.parse_args(argv)
+    try:
+        result = compare(args.a, args.b)
+    except FileNotFoundError as err:
+        print(f"compare: {err}", file=sys.stderr)
+        return 2
+    for label, paths in (
+        ("differs", result.different),
+        (f"only in {args.a}", result.only_a),
+        (f"only in {args.b}", result.only_b),
+    ):
+        for path in paths:
+            print(f"{label}: {path}")
+    total = len(result.identical) + len(result.same_but_times) + len(result.different)
+    print(
+        f"{total} files compared: {len(result.identical)} byte-identical, "
+        f"{len(result.same_but_times)} equal but for time and code-hash columns, "
+        f"{len(result.different)} different; {len(result.only_a)} only in {args.a}, "
+        f"{len(result.only_b)} only in {args.b}"
+    )
+    return 0 if result.agree else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,47 @@
+"""``shiv.experiments.compare``: two reproductions agree when only times and the code hash
+differ, and disagree on any changed value or missing file."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from shiv.experiments.compare import compare, main
+
+
+def write_run(root, cost, seconds, code_hash="abc"):
+    run = root / "sweeps" / "seed0"
+    run.mkdir(parents=True)
+    frame = pd.DataFrame(
+        {"iteration": [0, 1], "cost": cost, "time_rollout_s": seconds, "config_hash": code_hash}
+    )
+    frame.to_csv(run / "results.csv", index=False)
+    (run / "manifest.json").write_text(f'{{"sha": "{seconds[0]}"}}')
+    (run / "shiv-run.log").write_text(f"took {seconds}")
+    (root / "REPORT.md").write_text("# report\n")
+
+
+def test_times_code_hash_manifests_and_logs_do_not_count(tmp_path):
+    write_run(tmp_path / "a", cost=[3.0, 1.0], seconds=[0.5, 0.7], code_hash="abc")
+    write_run(tmp_path / "b", cost=[3.0, 1.0], seconds=[0.9, 0.1], code_hash="def")
+    result = compare(tmp_path / "a", tmp_path / "b")
+    assert result.agree
+    assert [p.name for p in result.same_but_times] == ["results.csv"]
+    assert [p.name for p in result.identical] == ["REPORT.md"]
+    assert main([str(tmp_path / "a"), str(tmp_path / "b")]) == 0
+
+
+def test_a_changed_value_or_a_missing_file_disagrees(tmp_path, capsys):
+    write_run(tmp_path / "a", cost=[3.0, 1.0], seconds=[0.5, 0.7])
+    write_run(tmp_path / "b", cost=[3.0, 2.0], seconds=[0.5, 0.7])
+    (tmp_path / "a" / "extra.csv").write_text("x\n1\n")
+    result = compare(tmp_path / "a", tmp_path / "b")
+    assert not result.agree
+    assert [p.name for p in result.different] == ["results.csv"]
+    assert [p.name for p in result.only_a] == ["extra.csv"]
+    assert main([str(tmp_path / "a"), str(tmp_path / "b")]) == 1
+    assert "differs: sweeps/seed0/results.csv" in capsys.readouterr().out
+
+
+def test_a_missing_directory_is_one_line(tmp_path, capsys):
+    assert main([str(tmp_path / "nope"), str(tmp_path)]) == 2
+    assert "is not a directory" in capsys.readouterr().err
