@@ -5,7 +5,7 @@ OUT ?= outputs/paper
 LAUNCHER ?= joblib
 ARGS ?=
 
-.PHONY: install test test-slow lint format bench reproduce-paper
+.PHONY: install test test-slow test-lowest lint format bench reproduce-paper
 
 install:  ## install shiv and its development tools into the current environment
 	$(PYTHON) -m pip install -e ".[dev]"
@@ -15,6 +15,14 @@ test:  ## the default test suite (slow tests excluded)
 
 test-slow:  ## the long tests only
 	$(PYTHON) -m pytest -q -m slow
+
+test-lowest:  ## the default suite on the lowest dependency releases pyproject.toml declares (.venv-lowest)
+	python3 -m venv .venv-lowest
+	.venv-lowest/bin/python -m pip install --quiet --upgrade pip
+	.venv-lowest/bin/python .ci/lowest_pins.py > .venv-lowest/constraints.txt
+	.venv-lowest/bin/pip install --quiet -c .venv-lowest/constraints.txt -e ".[dev]"
+	.venv-lowest/bin/pip list --format=freeze | grep -iE '^(numpy|scikit-learn|scipy|pandas|matplotlib|hydra-core|omegaconf|gymnasium|pymunk|opencv-python-headless)=='
+	.venv-lowest/bin/python -m pytest -q
 
 lint:  ## ruff lint and format check
 	$(PYTHON) -m ruff check .

@@ -9,7 +9,8 @@ import sys
 
 import pytest
 
-GET = "numpy._core.multiarray._get_madvise_hugepage()"
+# numpy._core on NumPy 2, numpy.core on 1.26 (the lowest release pyproject.toml declares).
+GET = "(getattr(numpy, '_core', None) or numpy.core).multiarray._get_madvise_hugepage()"
 APP = f"import numpy, shiv.app.memory; shiv.app.memory.prefer_small_pages(); print({GET})"
 LIBRARY = f"import numpy; before = {GET}; import shiv, shiv.app.run; print(before == {GET})"
 

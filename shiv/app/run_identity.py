@@ -115,7 +115,9 @@ def finished_results(out_dir: str | Path, fingerprint: str) -> pd.DataFrame | No
     reason = why_unfinished(out, fingerprint)
     if reason is None:
         try:
-            frame = pd.read_csv(out / RESULTS_FILE)
+            # round_trip: a reused run returns the very floats it wrote (pandas < 2.2's
+            # default parser can be off in the last bit).
+            frame = pd.read_csv(out / RESULTS_FILE, float_precision="round_trip")
         except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError):
             reason = f"{RESULTS_FILE} is unreadable"
         else:
