@@ -2,10 +2,17 @@
 
 Every config group has a dataclass schema registered in Hydra's ConfigStore under
 ``schema/<group>/<option>``; each YAML option pulls its schema in through its defaults list,
-so a mistyped key or a wrong type fails when the config is composed. Value ranges (a
-positive bandwidth, nu in (0, 1], at least one iteration, a classifier policy for the
-confidence selector) are checked by :func:`validate`, which the CLI calls before any work is
-done, so a bad value never leaves a half-written run behind.
+so a mistyped key or a wrong type fails when the config is composed. Value ranges are
+checked by :func:`validate`, which the CLI calls before any work is done, so a bad value
+never leaves a half-written run behind.
+
+Each parameter of a library class has its default and its range in one place, the class:
+a schema field that is a constructor parameter takes its default from the constructor's
+signature (:func:`default_of`), and :func:`validate` builds the selector of ``method`` and
+the kernel engine of ``domain.kernel`` and lets their own ``check_params()`` speak (a
+bandwidth > 0, nu in (0, 1], ...), reporting the value under its config key. What only the
+application knows (sizes, seeds, oracles, which keys a group has, a classifier policy for
+the confidence selector) is checked here.
 """
 
 from __future__ import annotations
@@ -13,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,10 +28,21 @@ from hydra.core.config_store import ConfigStore
 from hydra.utils import get_class
 from omegaconf import MISSING, SI, DictConfig, OmegaConf
 
-from shiv.selectors.shiv_selector import CARVE_OUTS, EPS_RULES, parse_eps
+from shiv.kernels import KernelEngine
+from shiv.params import InvalidParameterError
+from shiv.selectors import MMD, SHIV, NoveltyOCSVM, QueryByCommittee, RandomQuery
 
-STANDARDISE = ("refit", "frozen")
-APPROX = ("none", "nystroem", "auto")
+#: Keys of a method config that are not parameters of its selector's constructor.
+METHOD_ONLY_KEYS = ("name", "match_dir")
+
+
+def default_of(cls: type, parameter: str) -> Any:
+    """The default of ``cls``'s constructor parameter ``parameter``.
+
+    The schemas take their defaults from here, so a default lives in the library class
+    alone and the config cannot drift from what the class does when built without it.
+    """
+    return inspect.signature(cls).parameters[parameter].default
 
 
 def _finite(value: Any) -> bool:
@@ -64,13 +83,13 @@ class KernelConfig:
     paper's data sets (<= 5,500 rows) stay exact. See ``shiv.kernels.approx``.
     """
 
-    dtype: str = "float64"
-    min_scale: float = 0.0
-    standardise: str = "refit"
-    approx: str = "auto"
-    n_components: int = 500
-    approx_seed: int = 0
-    approx_threshold: int = 8000
+    dtype: str = default_of(KernelEngine, "dtype")
+    min_scale: float = default_of(KernelEngine, "min_scale")
+    standardise: str = default_of(KernelEngine, "standardise")
+    approx: str = default_of(KernelEngine, "approx")
+    n_components: int = default_of(KernelEngine, "n_components")
+    approx_seed: int = default_of(KernelEngine, "approx_seed")
+    approx_threshold: int = default_of(KernelEngine, "approx_threshold")
 
 
 @dataclass
@@ -86,7 +105,7 @@ class DomainConfig(ScaleSizes):
     env: dict[str, Any] = MISSING
     sigma: float = MISSING
     sigma_r: float = MISSING
-    eps: Any = None
+    eps: Any = default_of(SHIV, "eps")
     stop_cost: float | None = None
     supervisor_episodes: int = 1
     kernel: KernelConfig = field(default_factory=KernelConfig)
@@ -122,10 +141,10 @@ class SHIVConfig(MethodConfig):
     name: str = "shiv"
     sigma: float = SI("${domain.sigma}")
     sigma_r: float = SI("${domain.sigma_r}")
-    nu: float = 0.1
-    nu_r: float = 1e-3
+    nu: float = default_of(SHIV, "nu")
+    nu_r: float = default_of(SHIV, "nu_r")
     eps: Any = SI("${domain.eps}")
-    carve_out: str = "eq4"
+    carve_out: str = default_of(SHIV, "carve_out")
 
 
 @dataclass
@@ -135,8 +154,8 @@ class RandomConfig(MethodConfig):
 
     _target_: str = "shiv.selectors.RandomQuery"
     name: str = "random"
-    rate: float | None = None
-    counts: list[int] | None = None
+    rate: float | None = default_of(RandomQuery, "rate")
+    counts: list[int] | None = default_of(RandomQuery, "counts")
     match_dir: str | None = None
 
 
@@ -145,7 +164,7 @@ class NoveltyConfig(MethodConfig):
     _target_: str = "shiv.selectors.NoveltyOCSVM"
     name: str = "novelty"
     sigma: float = SI("${domain.sigma}")
-    nu: float = 0.1
+    nu: float = default_of(NoveltyOCSVM, "nu")
 
 
 @dataclass
@@ -153,7 +172,7 @@ class MMDConfig(MethodConfig):
     _target_: str = "shiv.selectors.MMD"
     name: str = "mmd"
     sigma: float = SI("${domain.sigma}")
-    quantile: float = 0.1
+    quantile: float = default_of(MMD, "quantile")
 
 
 @dataclass
@@ -166,8 +185,8 @@ class ConfidenceConfig(MethodConfig):
 class QBCConfig(MethodConfig):
     _target_: str = "shiv.selectors.QueryByCommittee"
     name: str = "qbc"
-    n_members: int = 3
-    subsample: float = 0.8
+    n_members: int = default_of(QueryByCommittee, "n_members")
+    subsample: float = default_of(QueryByCommittee, "subsample")
 
 
 @dataclass
@@ -362,6 +381,29 @@ def _oracle_name(cfg: DictConfig, key: str) -> str:
     return cfg.supervisor.name if key == "supervisor" else cfg.demonstrator
 
 
+def selector_kwargs(method: DictConfig) -> dict[str, Any]:
+    """The constructor arguments of the selector a method config names (its resolved keys
+    but ``_target_`` and :data:`METHOD_ONLY_KEYS`)."""
+    params = OmegaConf.to_container(method, resolve=True)
+    for key in ("_target_", *METHOD_ONLY_KEYS):
+        params.pop(key, None)
+    return params
+
+
+def _check_params(build: Callable[[], Any], prefix: str) -> None:
+    """Build a library object from config values and let its ``check_params()`` speak.
+
+    The object's :class:`InvalidParameterError` names its parameter; the ConfigError names
+    the config key (``prefix`` + parameter), the value and what the class allows. Building
+    only stores the values (scikit-learn's convention), so this costs nothing.
+    """
+    try:
+        build().check_params()
+    except InvalidParameterError as err:
+        key = f"{prefix}{err.name}"
+        raise ConfigError(f"{key}={err.value!r} is not allowed: {err.allowed}") from err
+
+
 def validate(cfg: DictConfig) -> None:
     """Check value ranges the schemas' types cannot express; raise :class:`ConfigError`.
 
@@ -390,8 +432,10 @@ def validate(cfg: DictConfig) -> None:
         cfg.domain.supervisor_episodes,
         "an integer >= 1 (C_sup is the mean over these roll-outs)",
     )
-    for key in ("sigma", "sigma_r"):
-        _require(cfg.domain[key] > 0, f"domain.{key}", cfg.domain[key], "a bandwidth > 0")
+    _check_params(
+        lambda: SHIV(sigma=cfg.domain.sigma, sigma_r=cfg.domain.sigma_r, eps=cfg.domain.eps),
+        "domain.",
+    )
     _require(cfg.experiment in EXPERIMENTS, "experiment", cfg.experiment, f"one of {EXPERIMENTS}")
     _validate_oracles(cfg)
     for name in cfg.query_selection.methods:
@@ -403,57 +447,8 @@ def validate(cfg: DictConfig) -> None:
             "control of Fig. 6 is computed from each selector's query rate)",
         )
     _require(cfg.seed >= 0, "seed", cfg.seed, "an integer >= 0")
-    kernel = cfg.domain.kernel
-    _require(
-        kernel.dtype in ("float64", "float32"),
-        "domain.kernel.dtype",
-        kernel.dtype,
-        "'float64' or 'float32'",
-    )
-    _require(kernel.min_scale >= 0, "domain.kernel.min_scale", kernel.min_scale, "a value >= 0")
-    _require(
-        kernel.standardise in STANDARDISE,
-        "domain.kernel.standardise",
-        kernel.standardise,
-        f"one of {STANDARDISE}",
-    )
-    _require(
-        kernel.approx in APPROX,
-        "domain.kernel.approx",
-        kernel.approx,
-        f"one of {APPROX}",
-    )
-    for key, low in (("n_components", 1), ("approx_seed", 0), ("approx_threshold", 0)):
-        _require(kernel[key] >= low, f"domain.kernel.{key}", kernel[key], f"an integer >= {low}")
+    _check_params(lambda: KernelEngine(**cfg.domain.kernel), "domain.kernel.")
     method = cfg.method
-    for key in ("sigma", "sigma_r"):
-        if key in method:
-            _require(
-                _finite(method[key]) and method[key] > 0,
-                f"method.{key}",
-                method[key],
-                "a finite bandwidth > 0",
-            )
-    for key in ("nu", "nu_r", "quantile", "subsample"):
-        if key in method:
-            _require(
-                _finite(method[key]) and 0 < method[key] <= 1,
-                f"method.{key}",
-                method[key],
-                "a value in (0, 1]",
-            )
-    if "eps" in method:
-        try:
-            parse_eps(method.eps)
-        except ValueError:
-            _require(False, "method.eps", method.eps, EPS_RULES)
-    if "carve_out" in method:
-        _require(
-            method.carve_out in CARVE_OUTS,
-            "method.carve_out",
-            method.carve_out,
-            f"one of {CARVE_OUTS}",
-        )
     if method.name == "random":
         given = [k for k in ("rate", "counts", "match_dir") if method.get(k) is not None]
         _require(
@@ -463,23 +458,8 @@ def validate(cfg: DictConfig) -> None:
             "exactly one of method.rate (a share in (0, 1]), method.counts (queries per "
             f"iteration) or method.match_dir (runs to match); given: {given or 'none'}",
         )
-        if method.get("rate") is not None:
-            _require(
-                _finite(method.rate) and 0 < method.rate <= 1,
-                "method.rate",
-                method.rate,
-                "a value in (0, 1]",
-            )
-        if method.get("counts") is not None:
-            counts = list(method.counts)
-            _require(
-                bool(counts) and all(c >= 0 for c in counts),
-                "method.counts",
-                counts,
-                "a non-empty list of integers >= 0",
-            )
-    if "n_members" in method:
-        _require(method.n_members >= 2, "method.n_members", method.n_members, "an integer >= 2")
+    if method.name in METHOD_SCHEMAS and method.get("match_dir") is None:
+        _check_params(lambda: get_class(method._target_)(**selector_kwargs(method)), "method.")
     _require(
         cfg.policy.kind in ("classifier", "regressor"),
         "policy.kind",

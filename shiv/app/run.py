@@ -18,7 +18,7 @@ import pandas as pd
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from shiv.app.config import ConfigError
+from shiv.app.config import METHOD_ONLY_KEYS, ConfigError
 from shiv.app.results import RESULTS_FILE, plot_run
 from shiv.app.run_identity import (
     config_fingerprint,
@@ -73,7 +73,7 @@ def build_policy(cfg: DictConfig) -> Any:
 def make_selector(method: DictConfig, engine: Any, seed: int) -> Any:
     """Instantiate a method config, giving it the run's kernel engine and seed if it takes them."""
     params = OmegaConf.to_container(method, resolve=True)
-    for key in ("name", "match_dir"):
+    for key in METHOD_ONLY_KEYS:
         params.pop(key, None)
     selector = instantiate(params)
     if "engine" in selector.get_params():

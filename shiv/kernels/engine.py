@@ -14,7 +14,6 @@ only the new rows.
 from __future__ import annotations
 
 import logging
-import numbers
 import warnings
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -23,10 +22,12 @@ import numpy as np
 
 from shiv.kernels.approx import ApproxQuery, NystroemStore, _row_hashes
 from shiv.kernels.standardise import (
+    check_min_scale,
     fit_standardisation,
     fit_standardisation_chunked,
     standardise,
 )
+from shiv.params import InvalidParameterError, check_choice, check_int
 
 log = logging.getLogger(__name__)
 
@@ -314,7 +315,8 @@ class KernelEngine:
 
     def fit(self, X: np.ndarray) -> KernelEngine:
         """Make the engine hold ``X`` (n, d) as its leading rows; see the class docstring."""
-        self._np_dtype = self._check_params()
+        self.check_params()
+        self._np_dtype = np.dtype(self.dtype)
         X = self._as_2d(X, "X")
         if self._use_approx(X):
             self._fit_approx(X)
@@ -486,33 +488,27 @@ class KernelEngine:
                 f"{self.n_rows} rows on the Nystroem path (approx={self.approx!r}); use query()"
             )
 
-    def _check_params(self) -> np.dtype:
+    def check_params(self) -> None:
+        """Raise :class:`shiv.params.InvalidParameterError` naming the first bad parameter.
+
+        ``fit`` calls it first; it looks at the parameters only (the length of an array
+        ``min_scale`` is checked against the data at fit), so whoever builds an engine from
+        settings (the application, from ``domain.kernel``) can report a bad value before
+        any data exist.
+        """
         try:
-            dtype = np.dtype(self.dtype)
-        except TypeError as err:
-            raise ValueError(
-                f"dtype={self.dtype!r} is not a dtype; use 'float64' or 'float32'"
-            ) from err
-        if dtype not in _ALLOWED_DTYPES:
-            raise ValueError(f"dtype={self.dtype!r} is not allowed; use 'float64' or 'float32'")
-        if not isinstance(self.standardise, str) or self.standardise not in _STANDARDISE_MODES:
-            raise ValueError(
-                f"standardise={self.standardise!r} is not allowed; use 'refit' or 'frozen'"
-            )
-        cache_rows = self.query_cache_rows
-        if (
-            isinstance(cache_rows, bool)
-            or not isinstance(cache_rows, (int, np.integer))
-            or cache_rows < 0
-        ):
-            raise ValueError(f"query_cache_rows={cache_rows!r} must be an integer >= 0")
-        if not isinstance(self.approx, str) or self.approx not in APPROX_MODES:
-            raise ValueError(f"approx={self.approx!r} is not allowed; use one of {APPROX_MODES}")
-        for name, low in (("n_components", 1), ("approx_threshold", 0), ("approx_seed", 0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
-                raise ValueError(f"{name}={value!r} must be an integer >= {low}")
-        return dtype
+            allowed = np.dtype(self.dtype) in _ALLOWED_DTYPES
+        except TypeError:
+            allowed = False
+        if not allowed:
+            raise InvalidParameterError("dtype", self.dtype, "'float64' or 'float32'")
+        check_choice(self.standardise, "standardise", _STANDARDISE_MODES)
+        check_int(self.query_cache_rows, "query_cache_rows", low=0)
+        check_min_scale(self.min_scale)
+        check_choice(self.approx, "approx", APPROX_MODES)
+        check_int(self.n_components, "n_components", low=1)
+        check_int(self.approx_threshold, "approx_threshold", low=0)
+        check_int(self.approx_seed, "approx_seed", low=0)
 
     @property
     def _Z(self) -> np.ndarray | None:

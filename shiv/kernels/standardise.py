@@ -10,7 +10,26 @@ from __future__ import annotations
 
 import numpy as np
 
+from shiv.params import InvalidParameterError
+
 _RELATIVE_CONSTANT_TOL = 10.0 * np.finfo(np.float64).eps
+
+
+def check_min_scale(min_scale: float | np.ndarray, n_columns: int | None = None) -> np.ndarray:
+    """The scale floor as a float64 array: a finite number >= 0, or one per column.
+
+    With ``n_columns`` None (no data yet) an array of any length passes; with it, only a
+    number or ``n_columns`` of them. :class:`shiv.params.InvalidParameterError` if not.
+    """
+    per_column = "one per column" if n_columns is None else f"{n_columns} of them, one per column"
+    try:
+        floor = np.asarray(min_scale, dtype=np.float64)
+    except (TypeError, ValueError):
+        floor = np.array(np.nan)
+    shapes = ((), (n_columns,)) if n_columns is not None else ((), floor.shape[:1])
+    if floor.shape not in shapes or not np.all(np.isfinite(floor) & (floor >= 0)):
+        raise InvalidParameterError("min_scale", min_scale, f"a finite number >= 0 or {per_column}")
+    return floor
 
 
 def fit_standardisation(
@@ -50,12 +69,7 @@ def fit_standardisation(
                 f"shape {root.shape}"
             )
         X = X / root
-    floor = np.asarray(min_scale, dtype=np.float64)
-    if floor.shape not in ((), (X.shape[1],)) or not np.all(np.isfinite(floor) & (floor >= 0)):
-        raise ValueError(
-            f"min_scale must be a finite number >= 0 or {X.shape[1]} of them, one per column; "
-            f"got {min_scale!r}"
-        )
+    floor = check_min_scale(min_scale, X.shape[1])
     mean = X.mean(axis=0)
     std = X.std(axis=0)
     constant = std <= _RELATIVE_CONSTANT_TOL * np.maximum(np.abs(mean), 1.0)
@@ -99,12 +113,7 @@ def fit_standardisation_chunked(
                 f"feature_weights must be {d} positive counts, one per column; got "
                 f"shape {root.shape}"
             )
-    floor = np.asarray(min_scale, dtype=np.float64)
-    if floor.shape not in ((), (d,)) or not np.all(np.isfinite(floor) & (floor >= 0)):
-        raise ValueError(
-            f"min_scale must be a finite number >= 0 or {d} of them, one per column; "
-            f"got {min_scale!r}"
-        )
+    floor = check_min_scale(min_scale, d)
 
     def blocks():
         for start in range(0, n, chunk):

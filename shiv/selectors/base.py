@@ -8,7 +8,6 @@ and the policy already fitted on it and returns ``self``, and learned state ends
 
 from __future__ import annotations
 
-import numbers
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -47,6 +46,14 @@ class QuerySelector(BaseEstimator):
         """Learn which states are risky from D = (X, U) and the policy fitted on it."""
         raise NotImplementedError
 
+    def check_params(self) -> None:
+        """Raise :class:`shiv.params.InvalidParameterError` if a parameter is out of range.
+
+        ``fit`` calls it first; it looks at the parameters only, so whoever builds a
+        selector from settings (the application, from its config) can call it to report a
+        bad value before any data exist. This selector has no parameters to check.
+        """
+
     def is_risky(self, X: np.ndarray) -> np.ndarray:
         """Boolean array (n,): True where the supervisor should be asked."""
         raise NotImplementedError
@@ -65,10 +72,9 @@ class QuerySelector(BaseEstimator):
         return {}
 
     def _check_fitted(self, attribute: str) -> None:
-        if not hasattr(self, attribute):
-            raise NotFittedError(
-                f"This {type(self).__name__} is not fitted yet; call fit(X, U, policy) first"
-            )
+        check_is_fitted(
+            self, attribute, msg="This %(name)s is not fitted yet; call fit(X, U, policy) first"
+        )
 
 
 def check_states(X: np.ndarray, name: str = "X", n_features: int | None = None) -> np.ndarray:
@@ -109,22 +115,3 @@ def check_training_data(
             f"policy {type(policy).__name__} is not fitted; fit it on (X, U) before the selector"
         ) from err
     return X, U
-
-
-def check_positive(name: str, value: object) -> float:
-    """A finite real number > 0."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    if value <= 0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    return float(value)
-
-
-def check_fraction(name: str, value: object, allow_one: bool = True) -> float:
-    """A real number in (0, 1] (or (0, 1) when ``allow_one`` is False)."""
-    interval = "(0, 1]" if allow_one else "(0, 1)"
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
-        raise ValueError(f"{name} must be a number in {interval}, got {value!r}")
-    if not (0 < value < 1 or (allow_one and value == 1)):
-        raise ValueError(f"{name} must be in {interval}, got {value!r}")
-    return float(value)

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import numbers
 from itertools import combinations
 
 import numpy as np
 from sklearn.base import BaseEstimator, clone, is_classifier
 
+from shiv.params import check_int, check_real
 from shiv.policies.losses import as_class_labels, as_control_matrix, surrogate_loss
-from shiv.selectors.base import QuerySelector, check_fraction, check_states, check_training_data
+from shiv.selectors.base import QuerySelector, check_states, check_training_data
 
 
 class _ConstantClassifier:
@@ -50,16 +50,8 @@ class QueryByCommittee(QuerySelector):
 
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> QueryByCommittee:
         """Fit the committee members on their random subsets."""
-        if (
-            isinstance(self.n_members, bool)
-            or not isinstance(self.n_members, numbers.Integral)
-            or self.n_members < 2
-        ):
-            raise ValueError(
-                f"n_members must be an integer >= 2 (one member never disagrees), "
-                f"got {self.n_members!r}"
-            )
-        subsample = check_fraction("subsample", self.subsample)
+        self.check_params()
+        subsample = float(self.subsample)
         X, U = check_training_data(X, U, policy)
         n = X.shape[0]
         rng = np.random.default_rng(self.random_state)
@@ -76,6 +68,11 @@ class QueryByCommittee(QuerySelector):
         self.members_ = [self._fit_member(policy, X[rows], U[rows], rng) for rows in self.subsets_]
         self.n_features_in_ = X.shape[1]
         return self
+
+    def check_params(self) -> None:
+        """n_members >= 2 and subsample in (0, 1]; :class:`shiv.params.InvalidParameterError`."""
+        check_int(self.n_members, "n_members", low=2, note="one member never disagrees")
+        check_real(self.subsample, "subsample", low=0.0, high=1.0, closed="right")
 
     def spread(self, X: np.ndarray) -> np.ndarray:
         """Committee spread (m,): 1.0 where member classes differ, else 0; or max pairwise L2."""

@@ -6,8 +6,9 @@ import numpy as np
 from sklearn.base import BaseEstimator
 
 from shiv.kernels import KernelEngine, rbf_from_sqdist
+from shiv.params import check_real
 from shiv.selectors._kernel_selector import KernelSelector
-from shiv.selectors.base import check_fraction, check_positive, check_training_data
+from shiv.selectors.base import check_training_data
 
 _ROW_CHUNK = 1024
 
@@ -37,8 +38,8 @@ class MMD(KernelSelector):
 
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> MMD:
         """Compute D's kernel mean and the threshold alpha from the training scores."""
-        sigma = check_positive("sigma", self.sigma)
-        quantile = check_fraction("quantile", self.quantile)
+        self.check_params()
+        sigma, quantile = float(self.sigma), float(self.quantile)
         X, _ = check_training_data(X, U, policy)
         engine = self._fit_engine(X)
         n = X.shape[0]
@@ -63,6 +64,11 @@ class MMD(KernelSelector):
         self.train_scores_ = 1.0 - 2.0 * row_means + self.data_spread_
         self.alpha_ = float(np.quantile(self.train_scores_, 1.0 - quantile))
         return self
+
+    def check_params(self) -> None:
+        """sigma > 0 and quantile in (0, 1]; :class:`shiv.params.InvalidParameterError` if not."""
+        check_real(self.sigma, "sigma", low=0.0)
+        check_real(self.quantile, "quantile", low=0.0, high=1.0, closed="right")
 
     def score(self, X: np.ndarray) -> np.ndarray:
         """The squared MMD score (m,) of each state."""

@@ -6,8 +6,9 @@ import numpy as np
 from sklearn.base import BaseEstimator
 
 from shiv.kernels import KernelEngine, LevelSet, fit_level_set
+from shiv.params import check_real
 from shiv.selectors._kernel_selector import KernelSelector
-from shiv.selectors.base import check_fraction, check_positive, check_training_data
+from shiv.selectors.base import check_training_data
 
 
 class NoveltyOCSVM(KernelSelector):
@@ -26,12 +27,18 @@ class NoveltyOCSVM(KernelSelector):
 
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> NoveltyOCSVM:
         """Fit the one-class SVM on every state of D."""
-        sigma = check_positive("sigma", self.sigma)
-        nu = check_fraction("nu", self.nu)
+        self.check_params()
         X, _ = check_training_data(X, U, policy)
         engine = self._fit_engine(X)
-        self.level_set_: LevelSet = fit_level_set(engine, np.arange(X.shape[0]), sigma, nu)
+        self.level_set_: LevelSet = fit_level_set(
+            engine, np.arange(X.shape[0]), float(self.sigma), float(self.nu)
+        )
         return self
+
+    def check_params(self) -> None:
+        """sigma > 0 and nu in (0, 1]; :class:`shiv.params.InvalidParameterError` if not."""
+        check_real(self.sigma, "sigma", low=0.0)
+        check_real(self.nu, "nu", low=0.0, high=1.0, closed="right")
 
     def is_risky(self, X: np.ndarray) -> np.ndarray:
         """True where g(x) != 1."""

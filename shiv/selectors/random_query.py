@@ -6,13 +6,13 @@ states picked at random (SPEC "Fidelity discipline"); the paper never ran this c
 
 from __future__ import annotations
 
-import numbers
 from collections.abc import Sequence
 
 import numpy as np
 from sklearn.base import BaseEstimator
 
-from shiv.selectors.base import QuerySelector, check_fraction, check_states, check_training_data
+from shiv.params import InvalidParameterError, check_int, check_real
+from shiv.selectors.base import QuerySelector, check_states, check_training_data
 
 
 class RandomQuery(QuerySelector):
@@ -50,7 +50,7 @@ class RandomQuery(QuerySelector):
 
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> RandomQuery:
         """Check the parameters and D; advance to the next iteration's draw."""
-        self._check_params()
+        self.check_params()
         X, _ = check_training_data(X, U, policy)
         previous = getattr(self, "n_train_", None)
         restart = previous is None or X.shape[0] < previous
@@ -80,17 +80,23 @@ class RandomQuery(QuerySelector):
         risky[rng.choice(n, size=self.n_to_flag(n), replace=False)] = True
         return risky
 
-    def _check_params(self) -> None:
+    def check_params(self) -> None:
+        """Exactly one of rate (in (0, 1]) and counts (a non-empty list of integers >= 0);
+        :class:`shiv.params.InvalidParameterError` (ValueError) if not."""
         if (self.rate is None) == (self.counts is None):
             raise ValueError(
                 "RandomQuery needs exactly one of rate (a share of states) and counts "
                 f"(states per iteration); got rate={self.rate!r}, counts={self.counts!r}"
             )
         if self.rate is not None:
-            check_fraction("rate", self.rate)
+            check_real(self.rate, "rate", low=0.0, high=1.0, closed="right")
             return
         counts = list(self.counts)
-        if not counts or any(
-            isinstance(c, bool) or not isinstance(c, numbers.Integral) or c < 0 for c in counts
-        ):
-            raise ValueError(f"counts must be a non-empty list of integers >= 0, got {counts!r}")
+        allowed = "a non-empty list of integers >= 0"
+        if not counts:
+            raise InvalidParameterError("counts", counts, allowed)
+        for count in counts:
+            try:
+                check_int(count, "counts", low=0)
+            except InvalidParameterError as err:
+                raise InvalidParameterError("counts", counts, allowed) from err

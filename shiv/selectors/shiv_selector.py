@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 from sklearn.base import BaseEstimator, is_classifier
 
 from shiv.kernels import KernelEngine, LevelSet, fit_level_set
+from shiv.params import InvalidParameterError, check_choice, check_real
 from shiv.policies.losses import surrogate_loss
 from shiv.selectors._kernel_selector import KernelSelector
-from shiv.selectors.base import check_fraction, check_positive, check_training_data
+from shiv.selectors.base import check_training_data
 
 #: How the carve-out set D_r is chosen: Eq. 4 as the paper writes it, or as the authors'
 #: grasping code (B) effectively ran it.
@@ -21,7 +20,8 @@ EPS_RULES = "null (the paper's rule), 'median', 'quantile:<p>' with p in [0, 1],
 
 def parse_eps(eps: object) -> tuple[str, float | None]:
     """``eps`` as (rule, parameter): ``("paper", None)``, ``("median", None)``,
-    ``("quantile", p)`` or ``("fixed", value)``; ValueError naming what is allowed."""
+    ``("quantile", p)`` or ``("fixed", value)``; :class:`InvalidParameterError` naming what
+    is allowed (:data:`EPS_RULES`)."""
     if eps is None:
         return "paper", None
     if isinstance(eps, str):
@@ -35,15 +35,11 @@ def parse_eps(eps: object) -> tuple[str, float | None]:
                 p = float("nan")
             if np.isfinite(p) and 0.0 <= p <= 1.0:
                 return "quantile", p
-        raise ValueError(f"eps={eps!r} is not allowed: {EPS_RULES}")
-    if (
-        isinstance(eps, bool)
-        or not isinstance(eps, numbers.Real)
-        or not np.isfinite(eps)
-        or eps < 0
-    ):
-        raise ValueError(f"eps={eps!r} is not allowed: {EPS_RULES}")
-    return "fixed", float(eps)
+        raise InvalidParameterError("eps", eps, EPS_RULES)
+    try:
+        return "fixed", check_real(eps, "eps", low=0.0, closed="left")
+    except InvalidParameterError as err:
+        raise InvalidParameterError("eps", eps, EPS_RULES) from err
 
 
 def allowable_loss(eps: object, loss: np.ndarray, classifier: bool) -> float:
@@ -129,13 +125,9 @@ class SHIV(KernelSelector):
 
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> SHIV:
         """Split D by Eq. 4 and fit g_s and g_r (Eq. 5) on the engine's distances."""
-        sigma = check_positive("sigma", self.sigma)
-        sigma_r = check_positive("sigma_r", self.sigma_r)
-        nu = check_fraction("nu", self.nu)
-        nu_r = check_fraction("nu_r", self.nu_r)
-        parse_eps(self.eps)
-        if self.carve_out not in CARVE_OUTS:
-            raise ValueError(f"carve_out={self.carve_out!r} is not allowed: one of {CARVE_OUTS}")
+        self.check_params()
+        sigma, sigma_r = float(self.sigma), float(self.sigma_r)
+        nu, nu_r = float(self.nu), float(self.nu_r)
         X, U = check_training_data(X, U, policy)
         loss = surrogate_loss(policy, X, U)
         self.eps_ = allowable_loss(self.eps, loss, is_classifier(policy))
@@ -153,6 +145,16 @@ class SHIV(KernelSelector):
             fit_level_set(engine, risky_rows, sigma_r, nu_r) if risky_rows.size else None
         )
         return self
+
+    def check_params(self) -> None:
+        """Bandwidths > 0, nu and nu_r in (0, 1], eps one of :data:`EPS_RULES`, a known
+        carve-out; :class:`InvalidParameterError` naming the first that is not."""
+        check_real(self.sigma, "sigma", low=0.0)
+        check_real(self.sigma_r, "sigma_r", low=0.0)
+        check_real(self.nu, "nu", low=0.0, high=1.0, closed="right")
+        check_real(self.nu_r, "nu_r", low=0.0, high=1.0, closed="right")
+        parse_eps(self.eps)
+        check_choice(self.carve_out, "carve_out", CARVE_OUTS)
 
     def level_sets(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """g_s(x) and g_r(x) in {1, 0, -1} (int8 arrays); an empty set gives all -1."""
