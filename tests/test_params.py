@@ -112,3 +112,22 @@ def test_the_config_reports_the_classes_own_check_by_key(compose_cfg, overrides,
     assert message.startswith(f"{key}=") and "is not allowed: " in message
     cause = err.value.__cause__
     assert isinstance(cause, InvalidParameterError) and message.endswith(cause.allowed)
+
+
+def test_the_supervisor_schema_defaults_are_the_window_classes():
+    """The labelling window needs pygame, so the schema cannot read these defaults at import;
+    this test keeps the two copies equal instead."""
+    pytest.importorskip("pygame")
+    from shiv.app.config import SupervisorConfig
+    from shiv.human.person import ScriptedPerson
+    from shiv.human.supervisor import HumanDemonstrator, HumanSupervisor
+
+    schema = _schema_defaults(SupervisorConfig)
+    pairs = [
+        ("replay_frames", HumanSupervisor, "replay_frames"),
+        ("replay_fps", HumanSupervisor, "replay_fps"),
+        ("demo_fps", HumanDemonstrator, "demo_fps"),
+        ("person_input", ScriptedPerson, "device"),
+    ]
+    for key, cls, parameter in pairs:
+        assert schema[key] == _constructor_defaults(cls)[parameter], f"supervisor.{key}"

@@ -387,7 +387,17 @@ def human_oracles(
     config_hash: str = "",
     person: Any = None,
 ) -> tuple[HumanSupervisor | None, HumanDemonstrator | None]:
-    """The person as supervisor and/or demonstrator of a run in ``run_dir``."""
+    """The person as supervisor and/or demonstrator of a run in ``run_dir``.
+
+    ``settings`` (a mapping, e.g. the application's ``supervisor`` config) may give
+    ``replay_frames``, ``replay_fps``, ``demo_fps``, ``screenshot`` and, with
+    ``person="scripted"``, ``person_input`` and ``person_delay_s``; a key it leaves out
+    takes the default of the constructor it feeds.
+    """
+
+    def given(**keys: str) -> dict[str, Any]:
+        return {param: settings[key] for param, key in keys.items() if key in settings}
+
     store = LabelStore(run_dir, config_hash)
     if person is not None and getattr(person, "env", None) is None:
         person.env = env
@@ -396,9 +406,7 @@ def human_oracles(
 
         person = ScriptedPerson(
             env,
-            device=settings.get("person_input", "keys"),
-            reaction_s=settings.get("person_delay_s", 0.3),
-            think_s=settings.get("person_delay_s", 0.3),
+            **given(device="person_input", reaction_s="person_delay_s", think_s="person_delay_s"),
         )
     session = _Session(
         env,
@@ -408,14 +416,8 @@ def human_oracles(
         screenshot=settings.get("screenshot"),
     )
     return (
-        HumanSupervisor(
-            session,
-            replay_frames=settings.get("replay_frames", 10),
-            replay_fps=settings.get("replay_fps", 10.0),
-        )
+        HumanSupervisor(session, **given(replay_frames="replay_frames", replay_fps="replay_fps"))
         if supervisor
         else None,
-        HumanDemonstrator(session, demo_fps=settings.get("demo_fps", 10.0))
-        if demonstrator
-        else None,
+        HumanDemonstrator(session, **given(demo_fps="demo_fps")) if demonstrator else None,
     )
