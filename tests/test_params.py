@@ -33,12 +33,12 @@ def _schema_defaults(schema: type) -> dict[str, object]:
     }
 
 
-def _kernel_schemas() -> list[tuple[type, type]]:
+def _schemas_and_classes() -> list[tuple[type, type]]:
     methods = [(schema, get_class(schema._target_)) for schema in METHOD_SCHEMAS.values()]
     return [*methods, (KernelConfig, KernelEngine)]
 
 
-@pytest.mark.parametrize(("schema", "cls"), _kernel_schemas(), ids=lambda x: x.__name__)
+@pytest.mark.parametrize(("schema", "cls"), _schemas_and_classes(), ids=lambda x: x.__name__)
 def test_every_schema_default_is_the_constructors(schema, cls):
     defaults = _constructor_defaults(cls)
     shared = set(_schema_defaults(schema)) & set(defaults)
