@@ -123,8 +123,12 @@ def test_string_labels_and_single_class():
 
 def test_rejects_bad_parameters():
     X, y = blobs(10, 3, 2)
-    with pytest.raises(ValueError, match="C must be"):
+    with pytest.raises(ValueError, match="C == 0, must be > 0"):
         GramLinearSVC(C=0).fit(X, y)
+    with pytest.raises(TypeError, match="C must be an instance of"):
+        GramLinearSVC(C="0.01").fit(X, y)
+    with pytest.raises(ValueError, match="continuous"):
+        GramLinearSVC().fit(X, X[:, 0])
     with pytest.raises(TypeError, match="gram_cache"):
         GramLinearSVC(gram_cache={}).fit(X, y)
     fitted = GramLinearSVC().fit(X, y)

@@ -25,6 +25,8 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.svm import SVC
+from sklearn.utils import check_scalar
+from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 _DTYPES = {"float64": np.float64, "float32": np.float32}
@@ -189,14 +191,18 @@ class GramLinearSVC(ClassifierMixin, BaseEstimator):
         self.gram_cache = gram_cache
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> GramLinearSVC:
-        """Fit the one-vs-rest SVMs on (X, y); returns self."""
-        if isinstance(self.C, bool) or not isinstance(self.C, numbers.Real) or not self.C > 0:
-            raise ValueError(f"C must be a real number > 0, got {self.C!r}")
+        """Fit the one-vs-rest SVMs on (X, y); returns self.
+
+        y must hold class labels: a continuous target raises ValueError (as every
+        scikit-learn classifier does) instead of being split into one class per value.
+        """
+        check_scalar(self.C, "C", numbers.Real, min_val=0, include_boundaries="neither")
         if self.gram_cache is not None and not isinstance(self.gram_cache, GramCache):
             raise TypeError(
                 f"gram_cache must be a GramCache or None, got {type(self.gram_cache).__name__}"
             )
         X, y = validate_data(self, X, y, dtype=np.float64, order="C")
+        check_classification_targets(y)
         self.classes_, y_index = np.unique(y, return_inverse=True)
         n_classes = self.classes_.size
         d = X.shape[1]
