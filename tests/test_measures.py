@@ -74,11 +74,18 @@ def test_labels_to_reach_interpolates():
 
 
 def test_query_reduction(frame):
-    curves = learning_curves(frame)
-    result = query_reduction(curves, 0.9)
-    expected = 1 - result["labels_shiv"] / result["labels_dagger"]
-    assert result["reduction"] == pytest.approx(expected)
-    assert 0 < result["reduction"] < 1
+    """Worked by hand: C_base = 10.05, C_sup = 1, so performance = (10.05 - cost) / 9.05.
+
+    DAgger's mean costs 6.05, 2.05, 1.05 at 100, 200, 300 labels give performance 4/9.05,
+    8/9.05, 9/9.05: 0.9 is reached 0.9 * 9.05 - 8 = 0.145 of the way from 200 to 300, at
+    214.5 labels. SHIV's 5.05, 1.05 at 30, 60 labels give 5/9.05, 9/9.05: 0.9 is reached
+    (8.145 - 5) / 4 = 0.78625 of the way from 30 to 60, at 53.5875 labels. The reduction is
+    1 - 53.5875 / 214.5 = 0.750175.
+    """
+    result = query_reduction(learning_curves(frame), 0.9)
+    assert result["labels_dagger"] == pytest.approx(214.5)
+    assert result["labels_shiv"] == pytest.approx(53.5875)
+    assert result["reduction"] == pytest.approx(0.750175, abs=1e-6)
 
 
 def test_runs_that_stop_early_are_carried_forward():
