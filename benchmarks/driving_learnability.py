@@ -1,82 +1,91 @@
 """Driving domain check: is the task learnable by a linear SVM, and does DAgger help?
 
-For each track: D0 = the supervisor driving ``--demo-frames`` frames; fit
-``LinearSVC(C=0.01)``; roll it out ``--horizon`` frames, count crashes, label every visited
-state with the supervisor, aggregate, refit; repeat ``--iterations`` times (DAgger, paper
-Fig. 3's premise). Also prints the supervisor's and a constant policy's crashes on the same
-roll-out seeds, and timings.
+For each track: D0 = the supervisor driving ``--demo-frames`` frames; then DAgger
+(:class:`shiv.OnlineLearner` with :class:`shiv.AskAlways`, paper Sec. V): fit
+``LinearSVC(C=0.01)``, roll it out ``--horizon`` frames, count crashes, label every visited
+state with the supervisor, aggregate, refit, for ``--iterations`` labelled iterations plus
+the evaluated last one (paper Fig. 3's premise). Also prints the supervisor's and constant
+policies' crashes on the first roll-out's seed, and timings.
 
     python benchmarks/driving_learnability.py --tracks 0 1 2 --iterations 4 --scale both
+    python benchmarks/driving_learnability.py --tracks 0 --iterations 1 --demo-frames 200 \
+        --horizon 150 --scale raw                                    # quick
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import LinearSVC
 
+from shiv import AskAlways, LabelRequest, OnlineLearner, Supervisor, collect_demonstrations, rollout
 from shiv.domains.driving import DrivingEnv
+from shiv.seeding import derive_seed
 
 
-def rollout(env: DrivingEnv, policy, horizon: int, seed: int) -> tuple[np.ndarray, list, float]:
-    """Roll ``policy(obs) -> action`` out; returns observations, snapshots and crashes."""
-    obs, _ = env.reset(seed=seed)
-    xs, snaps = [], []
-    for _ in range(horizon):
-        xs.append(obs)
-        snaps.append(env.get_state())
-        obs, *_ = env.step(policy(obs))
-    return np.array(xs), snaps, env.episode_cost()
+class AgreementSupervisor(Supervisor):
+    """The scripted supervisor, also recording how often the policy's own control at a
+    labelled state equals the supervisor's label (per iteration)."""
+
+    def __init__(self, env: DrivingEnv) -> None:
+        super().__init__(env)
+        self.agreement: dict[int, float] = {}
+
+    def label(self, snapshots: list, request: LabelRequest | None = None) -> list:
+        labels = super().label(snapshots, request)
+        if request is not None:
+            own = [request.trajectory.controls[i] for i in request.indices]
+            self.agreement[request.iteration] = float(np.mean(np.equal(own, labels)))
+        return labels
 
 
-def make_model(scale: bool):
-    svc = LinearSVC(C=0.01)
+def make_model(scale: bool, seed: int):
+    """LinearSVC(C=0.01) (seeded: liblinear visits the samples in random order), on raw or
+    standardised features."""
+    svc = LinearSVC(C=0.01, random_state=derive_seed(seed, "policy"))
     return make_pipeline(StandardScaler(), svc) if scale else svc
 
 
 def run_track(trial: int, args: argparse.Namespace, scale: bool) -> list[float]:
+    """Crashes per iteration of DAgger on track ``trial``."""
     env = DrivingEnv(trial_seed=trial, **args.env_kwargs)
-    obs, _ = env.reset(seed=0)
-    xs, us = [], []
-    for _ in range(args.demo_frames):
-        xs.append(obs)
-        u = env.demo_action()
-        us.append(u)
-        obs, *_ = env.step(u)
-    X, U = np.array(xs), np.array(us)
-    crashes = []
-    for k in range(args.iterations + 1):
-        t = time.perf_counter()
-        model = make_model(scale).fit(X, U)
-        fit_s = time.perf_counter() - t
-        Xr, snaps, cost = rollout(
-            env, lambda o, m=model: int(m.predict(o[None])[0]), args.horizon, 1000 + k
-        )
-        crashes.append(cost)
-        labels = []
-        for s in snaps:
-            env.set_state(s)
-            labels.append(env.expert_action())
+    X0, U0 = collect_demonstrations(env, episodes=1, horizon=args.demo_frames, seed=trial)
+    supervisor = AgreementSupervisor(env)
+    learner = OnlineLearner(
+        env,
+        make_model(scale, trial),
+        AskAlways(),
+        iterations=args.iterations,
+        horizon=args.horizon,
+        seed=trial,
+        progress=False,
+        supervisor=supervisor,
+    )
+    history = learner.learn(X0, U0)
+    for result in history:
+        agreement = supervisor.agreement.get(result.iteration, float("nan"))
         print(
-            f"  track {trial} scale={scale} iter {k}: n={len(X)} fit {fit_s:.1f}s "
-            f"crashes {cost:.0f}  agreement {np.mean(model.predict(Xr) == labels):.2f}",
+            f"  track {trial} scale={scale} iter {result.iteration}: n={result.n_train} "
+            f"fit {result.timings['policy_fit']:.1f}s crashes {result.cost:.0f}  "
+            f"agreement {agreement:.2f}",
             flush=True,
         )
-        X, U = np.vstack([X, Xr]), np.concatenate([U, labels])
-    return crashes
+    return [result.cost for result in history]
 
 
 def baselines(trial: int, args: argparse.Namespace) -> dict[str, float]:
+    """Crashes of the supervisor and of constant steering on the first roll-out's seed."""
     env = DrivingEnv(trial_seed=trial, **args.env_kwargs)
-    out = {}
-    out["supervisor"] = rollout(env, lambda o: env.expert_action(), args.horizon, 1000)[2]
-    out["straight"] = rollout(env, lambda o: 1, args.horizon, 1000)[2]
-    out["left"] = rollout(env, lambda o: 0, args.horizon, 1000)[2]
-    return out
+    seed = derive_seed(trial, "rollout", 0)
+    controllers = {
+        "supervisor": lambda o: env.expert_action(),
+        "straight": lambda o: 1,
+        "left": lambda o: 0,
+    }
+    return {name: rollout(env, act, args.horizon, seed).cost for name, act in controllers.items()}
 
 
 def parse_setting(item: str) -> tuple[str, object]:
