@@ -1,10 +1,12 @@
 """Premise check for the needle domain (paper Fig. 5): D0-only policy vs DAgger vs supervisor.
 
 Builds D0 from 3 demonstrations of ``demo_horizon`` steps, fits KernelRidge, rolls the
-policy out, then runs DAgger (label every visited state with the expert, aggregate,
-refit) and prints the mean final distance per iteration, next to the supervisor's.
+policy out, then runs DAgger (:class:`shiv.OnlineLearner` with :class:`shiv.AskAlways`:
+label every visited state with the expert, aggregate, refit) and prints the final distance
+per iteration, next to the supervisor's over 5 roll-outs, and the means over the seeds.
 
-    /tmp/dev/bin/python benchmarks/needle_premise.py --seeds 0 1 2 3 4 --iters 20
+    python benchmarks/needle_premise.py --seeds 0 1 2 3 4 --iters 20
+    python benchmarks/needle_premise.py --seeds 0 --iters 2 --policies rbf       # quick
 """
 
 from __future__ import annotations
@@ -17,52 +19,26 @@ from sklearn.kernel_ridge import KernelRidge
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
+from shiv import AskAlways, OnlineLearner, collect_demonstrations
 from shiv.domains.needle import NeedleEnv
-
-
-def rollout(env: NeedleEnv, act, seed: int, steps: int) -> tuple[list, list, float]:
-    """Run ``act(obs)`` for ``steps`` steps; return observations, snapshots, final cost."""
-    obs, _ = env.reset(seed=seed)
-    xs, snaps = [], []
-    for _ in range(steps):
-        snaps.append(env.get_state())
-        xs.append(obs)
-        obs, _, terminated, truncated, _ = env.step(act(obs))
-        if terminated or truncated:
-            break
-    return xs, snaps, env.episode_cost()
+from shiv.supervisor import supervisor_cost
 
 
 def run(seed: int, make_policy, iters: int, env_kwargs: dict) -> tuple[float, list[float]]:
     """Supervisor cost and the DAgger cost curve (index 0 = the D0-only policy)."""
     env = NeedleEnv(trial_seed=seed, **env_kwargs)
-    x0, u0 = [], []
-    for d in range(3):
-        obs, _ = env.reset(seed=10_000 * seed + d)
-        for _ in range(env.demo_horizon):
-            u = env.demo_action()
-            x0.append(obs)
-            u0.append(u)
-            obs, *_ = env.step(u)
-    sup = np.mean(
-        [
-            rollout(env, lambda o: env.expert_action(), 10_000 * seed + 500 + r, env.horizon)[2]
-            for r in range(5)
-        ]
+    X0, U0 = collect_demonstrations(env, episodes=3, horizon=env.demo_horizon, seed=seed)
+    sup = supervisor_cost(env, episodes=5, horizon=env.horizon, seed=seed)
+    learner = OnlineLearner(
+        env,
+        make_policy(),
+        AskAlways(),
+        iterations=iters,
+        horizon=env.horizon,
+        seed=seed,
+        progress=False,
     )
-    xs, us = list(x0), list(u0)
-    curve = []
-    for k in range(iters + 1):
-        pol = make_policy().fit(np.array(xs), np.array(us))
-        vx, snaps, cost = rollout(
-            env, lambda o, p=pol: p.predict(o[None])[0], 10_000 * seed + 100 + k, env.horizon
-        )
-        curve.append(cost)
-        for s in snaps:
-            env.set_state(s)
-            us.append(env.expert_action())
-        xs.extend(vx)
-    return sup, curve
+    return sup, [result.cost for result in learner.learn(X0, U0)]
 
 
 def main() -> None:
