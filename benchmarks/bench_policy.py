@@ -1,10 +1,11 @@
 """Policy fit time on driving data: LinearSVC vs GramLinearSVC (dual on a shared Gram cache).
 
-Data: D0 = the supervisor driving ``--demo`` frames on track ``--track``; then a simulated
-DAgger run: ``--iterations`` times fit GramLinearSVC (shared GramCache), roll it out
-``--horizon`` frames, label every visited state with the supervisor, aggregate. Held out:
-``--heldout`` supervisor frames from another episode seed plus the states of one extra
-roll-out of the last policy, supervisor-labelled.
+Data: D0 = the supervisor driving ``--demo`` frames on track ``--track``; then a DAgger run
+(:class:`shiv.OnlineLearner` with :class:`shiv.AskAlways`, GramLinearSVC on a shared
+GramCache): ``--iterations`` times fit, roll it out ``--horizon`` frames, label every
+visited state with the supervisor, aggregate; the last policy's roll-out is evaluated, not
+labelled. Held out: ``--heldout`` supervisor frames from another episode seed plus the
+states of that last roll-out, supervisor-labelled.
 
 Part 1 fits both estimators on the first n aggregated rows for each ``--sizes`` n (fresh
 private cache: the cost of computing X X^T from scratch is included). Part 2 replays the
@@ -27,21 +28,26 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.svm import LinearSVC
 
+from shiv import AskAlways, LabelRequest, OnlineLearner, Supervisor, collect_demonstrations, rollout
 from shiv.domains.driving import DrivingEnv
 from shiv.policies.gram_svm import GramCache, GramLinearSVC
+from shiv.seeding import derive_seed
+from shiv.supervisor import stack_controls
 
 
-def drive(env: DrivingEnv, seed: int, frames: int, policy=None) -> tuple[np.ndarray, np.ndarray]:
-    """Roll ``policy`` (None: the supervisor) out; states (float64) and supervisor labels."""
-    obs, _ = env.reset(seed=seed)
-    xs, us = [], []
-    for _ in range(frames):
-        label = env.expert_action()
-        xs.append(obs)
-        us.append(label)
-        control = label if policy is None else int(policy.predict(obs[None])[0])
-        obs, *_ = env.step(control)
-    return np.asarray(xs, dtype=np.float64), np.asarray(us)
+class RecordingSupervisor(Supervisor):
+    """The scripted supervisor, keeping the states it labelled and its labels, in order."""
+
+    def __init__(self, env: DrivingEnv) -> None:
+        super().__init__(env)
+        self.states: list[np.ndarray] = []
+        self.labels: list[int] = []
+
+    def label(self, snapshots: list, request: LabelRequest | None = None) -> list:
+        labels = super().label(snapshots, request)
+        self.states.append(request.trajectory.features[request.indices])
+        self.labels.extend(labels)
+        return labels
 
 
 def timed_fit(estimator, X: np.ndarray, U: np.ndarray):
@@ -54,18 +60,27 @@ def accuracy(policy, X: np.ndarray, U: np.ndarray) -> float:
     return float(np.mean(policy.predict(X) == U))
 
 
-def dagger_sequence(args: argparse.Namespace, env: DrivingEnv) -> tuple[list[int], list]:
-    """Data set sizes of the simulated DAgger run, its rows, and the last policy."""
-    X, U = drive(env, seed=0, frames=args.demo)
-    sizes = [X.shape[0]]
-    cache = GramCache()
-    policy = None
-    for k in range(args.iterations):
-        policy = GramLinearSVC(C=args.C, gram_cache=cache).fit(X, U)
-        Xk, Uk = drive(env, seed=1 + k, frames=args.horizon, policy=policy)
-        X, U = np.vstack([X, Xk]), np.concatenate([U, Uk])
-        sizes.append(X.shape[0])
-    return sizes, (X, U, policy)
+def dagger_sequence(args: argparse.Namespace, env: DrivingEnv) -> tuple[list[int], tuple]:
+    """Data set sizes of the DAgger run, its rows (float64 states, supervisor labels) and the
+    states and supervisor labels of the last policy's (evaluated) roll-out."""
+    X0, U0 = collect_demonstrations(env, episodes=1, horizon=args.demo, seed=args.track)
+    supervisor = RecordingSupervisor(env)
+    learner = OnlineLearner(
+        env,
+        GramLinearSVC(C=args.C, gram_cache=GramCache()),
+        AskAlways(),
+        iterations=args.iterations,
+        horizon=args.horizon,
+        seed=args.track,
+        progress=False,
+        supervisor=supervisor,
+    )
+    history = learner.learn(X0, U0)
+    X = np.vstack([X0, *supervisor.states])
+    U = np.concatenate([U0, stack_controls(supervisor.labels)])
+    last = history[-1].trajectory
+    U_last = stack_controls(Supervisor(env).label(last.snapshots))
+    return [result.n_train for result in history], (X, U, last.features, U_last)
 
 
 def main() -> None:
@@ -84,9 +99,11 @@ def main() -> None:
 
     env = DrivingEnv(trial_seed=args.track)
     start = time.perf_counter()
-    sizes, (X, U, last) = dagger_sequence(args, env)
-    X_sup, U_sup = drive(env, seed=1000, frames=args.heldout)
-    X_pol, U_pol = drive(env, seed=1001, frames=args.horizon, policy=last)
+    sizes, (X, U, X_pol, U_pol) = dagger_sequence(args, env)
+    held_out = rollout(
+        env, lambda _obs: env.expert_action(), args.heldout, derive_seed(args.track, "heldout")
+    )
+    X_sup, U_sup = held_out.features, stack_controls(held_out.controls)
     X_test, U_test = np.vstack([X_sup, X_pol]), np.concatenate([U_sup, U_pol])
     print(
         f"data: track {args.track}, DAgger sizes {sizes}, held-out {X_test.shape[0]} "
@@ -104,11 +121,13 @@ def main() -> None:
         if args.skip_linear:
             lin_cols = f"{'-':>12} {'-':>6}"
         else:
-            lin, t_lin = timed_fit(LinearSVC(C=args.C), X[:n], U[:n])
+            lin, t_lin = timed_fit(
+                LinearSVC(C=args.C, random_state=derive_seed(args.track, "policy")), X[:n], U[:n]
+            )
             lin_cols = f"{t_lin:>12.1f} {accuracy(lin, X_test, U_test):>6.3f}"
         print(f"{n:>6} {lin_cols} {t_gram:>8.2f} {accuracy(gram, X_test, U_test):>6.3f}")
 
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng(derive_seed(args.track, "committee"))
     caches = {}
     for dtype in ("float64", "float32"):
         print(f"\n== DAgger sequence, shared GramCache(dtype={dtype!r}) ==")
@@ -130,7 +149,11 @@ def main() -> None:
             acc = accuracy(policy, X_test, U_test)
             line = f"{n:>6} {t_policy:>9.2f} {t_members:>10.2f} {acc:>6.3f}"
             if linear:
-                lin, t_lin = timed_fit(LinearSVC(C=args.C), X[:n], U[:n])
+                lin, t_lin = timed_fit(
+                    LinearSVC(C=args.C, random_state=derive_seed(args.track, "policy")),
+                    X[:n],
+                    U[:n],
+                )
                 total_linear += t_lin
                 line += f" {t_lin:>12.1f} {accuracy(lin, X_test, U_test):>6.3f}"
             print(line)
