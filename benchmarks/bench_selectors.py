@@ -3,7 +3,7 @@
 Not a test: prints, for each n, the wall time of SHIV's fit (g_s and g_r), of scoring one
 roll-out of ``--queries`` states, and of the next iteration's refit after the risky states
 are appended to D, for both paths on the same standardised HOG-like data, with the ratio
-and the agreement of their risky/safe decisions (SPEC "Speed").
+and the agreement of their risky/safe decisions (BENCHMARKS.md, "Query selectors").
 
     python benchmarks/bench_selectors.py                       # n = 1000, 2000, 4000; d = 2000
     python benchmarks/bench_selectors.py --n 1000 2000 --d 1000

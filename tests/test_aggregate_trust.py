@@ -1,4 +1,4 @@
-"""Aggregation trusts only whole runs (issue 10): manifests, stop-rule padding, clear errors."""
+"""Aggregation trusts only whole runs: manifests, stop-rule padding, clear errors."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Why a selector asked (issue 9): flag reasons, SHIV's eps rules and carve-out, the random
+"""Why a selector asked: flag reasons, SHIV's eps rules and carve-out, the random
 control, and the diagnostic columns a run writes."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """A person as the supervisor, without a person: a headless window and a scripted person who
-presses keys through pygame's event queue, on whole quick-scale SHIV runs (issue 13)."""
+presses keys through pygame's event queue, on whole quick-scale SHIV runs."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""A reproduction's processes and its output directory (issue 10 items 4-6): nothing outlives a
+"""A reproduction's processes and its output directory: nothing outlives a
 killed reproduction, one writer per output directory, a failed attempt keeps good output."""
 
 from __future__ import annotations

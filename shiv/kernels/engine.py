@@ -1,4 +1,4 @@
-"""One cache of squared distances behind every kernel computation of a run (SPEC "Speed").
+"""One cache of squared distances behind every kernel computation of a run.
 
 Each online iteration of SHIV (paper Sec. V) appends the risky roll-out states to D and
 refits the one-class SVMs of Eq. 4-5. At paper scale (HOG features: 27,225 values, stored
@@ -131,7 +131,7 @@ class KernelEngine:
     standardise : "refit" (default) or "frozen"
         When the per-dimension standardisation (mean, scale) is estimated. ``refit``: from
         the data of every ``fit(X)``, i.e. on the current D, as the authors' code does (it
-        refits ``StandardScaler`` each time it trains; SPEC "What the authors' code says").
+        refits ``StandardScaler`` each time it trains; see "Standardisation" below).
         ``frozen``: once, on the first data set (D0), kept while D grows (this project's
         earlier behaviour, kept as an ablation). See "Standardisation" below.
     dtype : "float64" (default) or "float32"

@@ -1,4 +1,4 @@
-"""Per-dimension standardisation applied before every kernel (SPEC "Query selectors").
+"""Per-dimension standardisation applied before every RBF kernel of Eq. 3 (paper Sec. IV).
 
 The authors standardise features (zero mean, unit variance per dimension) before the RBF
 kernel; that is what makes sigma = 200 a sensible bandwidth on ~10^4-dimensional HOG

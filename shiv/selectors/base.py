@@ -1,4 +1,4 @@
-"""What every query selector is, and the input checks they share (SPEC "Query selectors").
+"""What every query selector is, and the input checks they share (paper Sec. IV-V).
 
 A query selector decides, state by state, whether the learner asks the supervisor for a
 label (paper Sec. V, Step 2). It follows scikit-learn conventions: ``__init__`` only

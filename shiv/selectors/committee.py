@@ -33,7 +33,7 @@ class QueryByCommittee(QuerySelector):
     Classifier policy: risky where the members' predicted classes are not all equal.
     Regressor policy: risky where the committee spread, the largest pairwise L2 distance
     between the members' predicted control vectors, exceeds eps, the median training L2
-    error ||pi(x_i) - u_i|| of the policy itself (the SHIV default eps, SPEC).
+    error ||pi(x_i) - u_i|| of the policy itself (SHIV's eps for a regressor, Sec. VI-A.2).
 
     ``random_state`` (None, an int or a ``numpy.random.Generator``) seeds, via
     ``numpy.random.default_rng``, the subsets and, for members with a ``random_state``
