@@ -36,7 +36,7 @@ from shiv.selectors import (
     RandomQuery,
 )
 
-#: One instance of every selector, with the parameters the paper's Fig. 2 toy uses.
+#: One instance of every selector, with bandwidths suited to the 2-D toy data below.
 SELECTORS: dict[str, Callable[[], QuerySelector]] = {
     "AskAlways": AskAlways,
     "SHIV": lambda: SHIV(sigma=1.0, sigma_r=0.5),
@@ -53,7 +53,8 @@ _NEEDS_POLICY = (
     "directly in tests/test_estimator_checks.py"
 )
 
-#: The checks that call ``fit(X, y)``; every other check of scikit-learn's suite passes.
+#: The checks that call ``fit(X, y)``; every other check of scikit-learn's suite passes
+#: (check_array_api_input skips itself unless SCIPY_ARRAY_API is set).
 CHECKS_THAT_CALL_FIT = (
     "check_complex_data",
     "check_dict_unchanged",
@@ -104,8 +105,8 @@ def test_selectors_pass_every_estimator_check_that_does_not_call_fit_x_y(name):
     status = {result["check_name"]: result["status"] for result in results}
     failed = {r["check_name"]: repr(r["exception"]) for r in results if r["status"] == "failed"}
     assert not failed, failed
-    passing_though_marked = [c for c in CHECKS_THAT_CALL_FIT if status.get(c) != "xfail"]
-    assert not passing_though_marked, f"remove their expected-failure mark: {passing_though_marked}"
+    not_failing = [c for c in CHECKS_THAT_CALL_FIT if status.get(c) != "xfail"]
+    assert not not_failing, f"passing or no longer in scikit-learn, unmark: {not_failing}"
     passed = {check for check, outcome in status.items() if outcome == "passed"}
     assert {"check_no_attributes_set_in_init", "check_get_params_invariance"} <= passed
     assert {"check_set_params", "check_estimator_cloneable", "check_estimator_repr"} <= passed
