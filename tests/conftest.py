@@ -11,8 +11,16 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_module
 from hydra.core.global_hydra import GlobalHydra
+from threadpoolctl import threadpool_limits
 
 from shiv.app.config import register_configs
+
+# One BLAS thread per process: the tests' matrices are small, and on a 2-core machine that
+# other jobs share, two BLAS threads per process made the small-domain tests 2x slower
+# (oversubscription). The subprocesses (shiv-run smoke runs) inherit the variables.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+threadpool_limits(1)
 
 sys.path.insert(0, str(Path(__file__).parent))
 
