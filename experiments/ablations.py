@@ -27,11 +27,11 @@ import numpy as np
 import pandas as pd
 
 from shiv.atomic import write_csv_atomic
+from shiv.experiments import registry
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import learning_curves, reduction_table
+from shiv.experiments.registry import LEARNING_CURVES
 from shiv.experiments.sigma_table import summarise as sigma_summary
-
-LEARNING_CURVE_ARTIFACTS = ("fig3_driving", "fig4_grasping", "fig5_needle")
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,7 @@ STANDARDISATION = tuple(
         artifact,
         ("domain.kernel.standardise=frozen",),
     )
-    for artifact in LEARNING_CURVE_ARTIFACTS
+    for artifact in LEARNING_CURVES
 )
 EPS_RULES = (
     Ablation(
@@ -194,7 +194,7 @@ def ablation_frames(
         main = main[main["method"] != "random"]
     seeds = sorted(own["seed"].unique())
     default = main[main["seed"].isin(seeds)]
-    if ablation.artifact in LEARNING_CURVE_ARTIFACTS:
+    if ablation.artifact in LEARNING_CURVES:
         reused = default[~default["method"].isin(ablation.methods)]
         own = pd.concat([own[own["method"].isin(ablation.methods)], reused], ignore_index=True)
     return default.reset_index(drop=True), own.reset_index(drop=True)
@@ -204,7 +204,7 @@ def headline_numbers(frame: pd.DataFrame, artifact: str) -> dict[str, object]:
     """The numbers an ablation row reports for ``frame`` (one variant)."""
     nan = float("nan")
     row: dict[str, object] = {"n_seeds": int(frame["seed"].nunique())}
-    if artifact == "table1_sigma_sensitivity":
+    if registry.artifact(artifact).kind == "sigma_table":
         summary = sigma_summary(frame)
         row["labels_per_sigma"] = "; ".join(
             f"{s:g}: {n:.0f}"
@@ -309,7 +309,7 @@ def to_markdown(table: pd.DataFrame) -> str:
         a = pair[pair["variant"] == "ablation"].iloc[0]
         overrides = " ".join(f"`{o}`" for o in ablation.overrides)
         what = f"{ablation.changes} ({ablation.source})" if ablation.source else ablation.changes
-        if ablation.artifact == "table1_sigma_sensitivity":
+        if registry.artifact(ablation.artifact).kind == "sigma_table":
             lines.append(
                 f"| {name} | {what} | {overrides} | {int(a['n_seeds'])} | labels per sigma: "
                 f"{d['labels_per_sigma']} → {a['labels_per_sigma']} | | |"

@@ -6,14 +6,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from shiv.experiments.artifacts import ARTIFACTS, aggregate
+from shiv.experiments.artifacts import aggregate
 from shiv.experiments.io import UnfinishedRunError
+from shiv.experiments.registry import NAMES
 
 
 def main(argv: list[str] | None = None) -> int:
     """Aggregate the results below RESULTS_DIR into ARTIFACT's CSV and PNG."""
     parser = argparse.ArgumentParser(prog="shiv-aggregate", description=__doc__)
-    parser.add_argument("artifact", choices=sorted(ARTIFACTS))
+    parser.add_argument("artifact", choices=sorted(NAMES))
     parser.add_argument("results_dir", type=Path, help="a sweep directory with results.csv files")
     parser.add_argument("--out", type=Path, default=None, help="default: RESULTS_DIR")
     parser.add_argument(

@@ -29,13 +29,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from shiv.experiments.registry import PAPER_THRESHOLDS
+
 RUN_KEYS = ["method", "seed"]
 #: Bootstrap resamples of every interval in the reproduction.
 N_BOOT = 1000
 #: The headline level is the highest normalised performance both mean curves reach, at most this.
 LEVEL_CAP = 0.95
-#: The paper's thresholds, reported beside the headline (0.95; the needle's 0.9 and 0.8).
-PAPER_THRESHOLDS = (0.95, 0.9, 0.8)
 #: Thresholds of the reduction-against-threshold curve.
 THRESHOLD_GRID = tuple(round(0.05 * i, 2) for i in range(1, 20))
 

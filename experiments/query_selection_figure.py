@@ -21,18 +21,12 @@ from matplotlib.figure import Figure
 from shiv.atomic import save_figure_atomic, write_csv_atomic
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import N_BOOT, bootstrap_mean
-from shiv.experiments.reference import paper_values
+from shiv.experiments.registry import BY_NAME
 
-#: The paper's order of the bars (Fig. 6) and how each selector is labelled.
-ORDER = ["confidence", "mmd", "qbc", "novelty", "shiv"]
-LABELS = {
-    "confidence": "Confidence",
-    "mmd": "MMD",
-    "qbc": "Query by committee",
-    "novelty": "One-class SVM",
-    "shiv": "SHIV",
-    "random": "Random",
-}
+#: The selectors in the paper's order of bars, with its miss rates (the registry's entry).
+SELECTORS = BY_NAME["fig6_query_selection"].selectors
+#: How each selector is labelled; the random control besides the paper's five.
+LABELS = {name: selector.label for name, selector in SELECTORS.items()} | {"random": "Random"}
 #: What made a selector flag a state, as the runs' ``flag_*`` columns name it.
 FLAG_LABELS = {
     "flag_outside_g_s": "outside g_s only",
@@ -60,7 +54,6 @@ def random_advantage(cell: pd.DataFrame) -> pd.Series:
 
 def summarise(frame: pd.DataFrame) -> pd.DataFrame:
     """Per selector: mean and standard error over trials of miss rate and query rate (%)."""
-    paper = paper_values()
     rows = []
     for name, cell in frame.groupby("selector"):
         n = len(cell)
@@ -74,8 +67,10 @@ def summarise(frame: pd.DataFrame) -> pd.DataFrame:
                 "query_rate_mean": cell["query_rate"].mean(),
                 "query_rate_se": cell["query_rate"].std(ddof=1) / np.sqrt(n) if n > 1 else 0.0,
                 "truly_risky_share_mean": (100 * cell["n_truly_risky"] / cell["n_states"]).mean(),
-                "paper_miss_rate": paper["fig6_miss_rate_percent"].get(name, np.nan),
-                "paper_miss_rate_se": paper["fig6_miss_rate_se_percent"].get(name, np.nan),
+                "paper_miss_rate": SELECTORS[name].paper_miss_rate if name in SELECTORS else np.nan,
+                "paper_miss_rate_se": (
+                    SELECTORS[name].paper_miss_rate_se if name in SELECTORS else np.nan
+                ),
             }
         )
         advantage = random_advantage(cell).dropna()
@@ -97,7 +92,7 @@ def summarise(frame: pd.DataFrame) -> pd.DataFrame:
     summary = pd.DataFrame(rows)
     if "scale" in frame:
         summary["scale"] = ",".join(sorted(frame["scale"].astype(str).unique()))
-    rank = {name: i for i, name in enumerate(ORDER)}
+    rank = {name: i for i, name in enumerate(SELECTORS)}
     return summary.sort_values("selector", key=lambda s: s.map(rank).fillna(len(rank))).reset_index(
         drop=True
     )

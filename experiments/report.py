@@ -11,58 +11,19 @@ same file as an uninterrupted one.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping
 from pathlib import Path
 
 import pandas as pd
 
+from shiv.atomic import write_text_atomic
 from shiv.experiments.ablations import eps_sentence
 from shiv.experiments.ablations import to_markdown as ablation_markdown
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import LEVEL_CAP, normalisation_constants, verdict_against
 from shiv.experiments.query_selection_figure import LABELS as FIG6_LABELS
+from shiv.experiments.registry import ARTIFACTS, BY_NAME, Unit
 
-TITLES = {
-    "fig3_driving": "Fig. 3: driving (DAgger vs SHIV)",
-    "fig4_grasping": "Fig. 4: grasping in clutter (DAgger vs SHIV)",
-    "fig5_needle": "Fig. 5: needle insertion (DAgger vs SHIV)",
-    "fig6_query_selection": "Fig. 6: query selection on driving",
-    "table1_sigma_sensitivity": "Table I: SHIV's sensitivity to sigma (driving)",
-}
-FIGURES = {
-    "fig3_driving": "fig3_driving.png",
-    "fig4_grasping": "fig4_grasping.png",
-    "fig5_needle": "fig5_needle.png",
-    "fig6_query_selection": "fig6_query_selection.png",
-    "table1_sigma_sensitivity": "table1_sigma_sensitivity.md",
-}
-#: A fact per artifact about where our setup differs from the authors'; {placeholders} are
-#: filled from the runs' results.
-SETUP = {
-    "fig3_driving": (
-        "Our supervisor is a finite-horizon search planner through a copy of the simulator, "
-        "not the authors' driving supervisor, and our policy sees {feature_dim}-dimensional "
-        "HOG features (paper: 27,926)."
-    ),
-    "fig4_grasping": (
-        "Our supervisor is a scripted demonstrator with human-like noise in a pymunk "
-        "simulation, where the paper's was a human with a game pad in Box2D."
-    ),
-    "fig5_needle": (
-        "The surgeon's recordings are not public: our D0 holds {d0_size} states from "
-        "synthetic noisy demonstrations, and our needle moves by the exponential map on SE(3) "
-        "with small noise."
-    ),
-    "fig6_query_selection": (
-        "Truly risky states are those where the D0 policy's control differs from our search "
-        "supervisor's, over {n_seeds} tracks (paper: 50)."
-    ),
-    "table1_sigma_sensitivity": (
-        "Each sigma runs SHIV for {iterations} iterations on {n_seeds} tracks "
-        "(paper: 6 iterations, 40 tracks) with our search supervisor."
-    ),
-}
 SCALE_NOTE = {
     "quick": (
         "This report was produced at `scale=quick`: fewer seeds, fewer iterations and shorter "
@@ -71,37 +32,37 @@ SCALE_NOTE = {
     ),
     "paper": "This report was produced at `scale=paper`, the sizes the paper gives.",
 }
-FIG6_PAPER_ORDER = ["shiv", "novelty", "qbc", "mmd", "confidence"]
 
 
 def _finite(x: float) -> bool:
     return x is not None and not (isinstance(x, float) and math.isnan(x))
 
 
-def fmt(value: float, quantity: str) -> str:
-    """A value as the report prints it: reductions in %, Fig. 6 rates in %, labels whole."""
+def fmt(value: float, unit: Unit) -> str:
+    """A value as the report prints it in its ``unit`` (``summary.csv``'s column): fractions
+    and rates in %, signed differences with their sign, labels whole."""
     if not _finite(value):
         return "n/a"
-    if quantity.endswith("_shiv_minus_random"):
+    if unit == "normalised performance difference":
         return f"{value:+.3f}"
-    if quantity.startswith("fig6_beats_random"):
+    if unit == "percentage points":
         return f"{value:+.1f} points"
-    if quantity.endswith("query_reduction"):
+    if unit == "fraction":
         return f"{100 * value:.1f} %"
-    if quantity.startswith("fig6_"):
+    if unit == "percent":
         return f"{value:.1f} %"
-    if quantity.startswith("table1_labels"):
+    if unit == "states labelled":
         return f"{value:.0f}"
     return f"{value:.2f}"
 
 
-def points(diff: float, quantity: str) -> str:
-    """A difference in the quantity's unit: percentage points for fractions and rates."""
-    if quantity.endswith("query_reduction"):
+def points(diff: float, unit: Unit) -> str:
+    """The size of a difference in ``unit``: percentage points for fractions and rates."""
+    if unit == "fraction":
         return f"{100 * abs(diff):.1f} points"
-    if quantity.startswith("fig6_"):
+    if unit in ("percent", "percentage points"):
         return f"{abs(diff):.1f} points"
-    if quantity.startswith("table1_labels"):
+    if unit == "states labelled":
         return f"{abs(diff):.0f} labels"
     return f"{abs(diff):.2f}"
 
@@ -109,7 +70,7 @@ def points(diff: float, quantity: str) -> str:
 def verdict(row: pd.Series) -> str:
     """Where our value stands against the paper's: within our interval, or how far off."""
     paper, ours, low, high = row["paper"], row["ours"], row["ci_low"], row["ci_high"]
-    q = row["quantity"]
+    q, unit = row["quantity"], row["unit"]
     if not _finite(ours):
         return "not measured"
     if q.endswith("_shiv_minus_random"):
@@ -124,25 +85,25 @@ def verdict(row: pd.Series) -> str:
         return f"not comparable at {scale} scale"
     if not (_finite(low) and _finite(high)):
         side = "lower" if ours < paper else "higher"
-        return f"{points(ours - paper, q)} {side} (too few seeds for an interval)"
+        return f"{points(ours - paper, unit)} {side} (too few seeds for an interval)"
     if low <= paper <= high:
         return "paper within our 95 % interval"
     side = "lower" if ours < paper else "higher"
-    return f"{points(ours - paper, q)} {side}, paper outside our 95 % interval"
+    return f"{points(ours - paper, unit)} {side}, paper outside our 95 % interval"
 
 
 def quantity_table(rows: pd.DataFrame) -> str:
     """A Markdown table of quantities: paper, ours, interval, verdict."""
     lines = ["| quantity | paper | ours | 95 % interval | comparison |", "|---|---:|---:|---:|---|"]
     for _, row in rows.iterrows():
-        q = row["quantity"]
+        q, unit = row["quantity"], row["unit"]
         interval = (
-            f"[{fmt(row['ci_low'], q)}, {fmt(row['ci_high'], q)}]"
+            f"[{fmt(row['ci_low'], unit)}, {fmt(row['ci_high'], unit)}]"
             if _finite(row["ci_low"]) and _finite(row["ours"])
             else "n/a"
         )
         lines.append(
-            f"| `{q}` | {fmt(row['paper'], q)} | {fmt(row['ours'], q)} | {interval} "
+            f"| `{q}` | {fmt(row['paper'], unit)} | {fmt(row['ours'], unit)} | {interval} "
             f"| {verdict(row)} |"
         )
     return "\n".join(lines)
@@ -161,7 +122,7 @@ def undefined_performance(results: pd.DataFrame | None) -> str | None:
     )
 
 
-def lower_threshold_sentence(reductions: pd.DataFrame, quantity: str) -> str:
+def lower_threshold_sentence(reductions: pd.DataFrame, unit: Unit) -> str:
     """The reduction at the highest threshold both mean curves reach, if any ('' if none)."""
     reached = reductions[reductions["reduction"].map(_finite)]
     if reached.empty:
@@ -169,17 +130,15 @@ def lower_threshold_sentence(reductions: pd.DataFrame, quantity: str) -> str:
     best = reached.sort_values("threshold").iloc[-1]
     interval = ""
     if _finite(best.get("ci_low")) and _finite(best.get("ci_high")):
-        interval = (
-            f", 95 % interval {fmt(best['ci_low'], quantity)} to {fmt(best['ci_high'], quantity)}"
-        )
+        interval = f", 95 % interval {fmt(best['ci_low'], unit)} to {fmt(best['ci_high'], unit)}"
     return (
         f" At {best['threshold']:.2f}, the highest threshold both reach, SHIV needs "
-        f"{fmt(best['reduction'], quantity)} fewer labels ({best['labels_shiv']:.0f} vs "
+        f"{fmt(best['reduction'], unit)} fewer labels ({best['labels_shiv']:.0f} vs "
         f"{best['labels_dagger']:.0f}{interval})."
     )
 
 
-def paper_thresholds_sentence(reductions: pd.DataFrame, quantity: str) -> str:
+def paper_thresholds_sentence(reductions: pd.DataFrame, unit: Unit) -> str:
     """The reduction at each of the paper's thresholds (extra rows of the reduction CSV)."""
     rest = reductions[reductions["kind"] == "threshold"] if "kind" in reductions else None
     if rest is None or rest.empty:
@@ -188,11 +147,11 @@ def paper_thresholds_sentence(reductions: pd.DataFrame, quantity: str) -> str:
     for _, r in rest.iterrows():
         if _finite(r["reduction"]):
             interval = (
-                f" [{fmt(r['ci_low'], quantity)}, {fmt(r['ci_high'], quantity)}]"
+                f" [{fmt(r['ci_low'], unit)}, {fmt(r['ci_high'], unit)}]"
                 if _finite(r["ci_low"])
                 else ""
             )
-            parts.append(f"{r['threshold']:.2f}: {fmt(r['reduction'], quantity)}{interval}")
+            parts.append(f"{r['threshold']:.2f}: {fmt(r['reduction'], unit)}{interval}")
         else:
             parts.append(f"{r['threshold']:.2f}: not reached by both")
     return " At the paper's thresholds, " + "; ".join(parts) + "."
@@ -201,34 +160,34 @@ def paper_thresholds_sentence(reductions: pd.DataFrame, quantity: str) -> str:
 def reduction_sentence(row: pd.Series, reduction_csv: Path, results: pd.DataFrame | None) -> str:
     """Sentences on the headline query reduction of a learning-curve figure: the reduction at
     the highest level both mean curves reach (capped at 0.95), then the paper's thresholds."""
-    q = row["quantity"]
+    unit = row["unit"]
     if not reduction_csv.is_file():
         return "The sweep produced no results, so there is nothing to compare."
     reductions = pd.read_csv(reduction_csv)
     head = reductions.iloc[0]
-    extra = paper_thresholds_sentence(reductions, q)
+    extra = paper_thresholds_sentence(reductions, unit)
     if not _finite(row["ours"]):
         if (why := undefined_performance(results)) is not None:
-            return f"No reduction is measurable because {why} (paper: {fmt(row['paper'], q)})."
+            return f"No reduction is measurable because {why} (paper: {fmt(row['paper'], unit)})."
         if not _finite(head["threshold"]):
             return (
                 "No reduction is measurable: a mean curve never rises above the D0 policy's "
-                f"performance (paper: {fmt(row['paper'], q)})." + extra
+                f"performance (paper: {fmt(row['paper'], unit)})." + extra
             )
         return (
             f"No reduction is measurable at normalised performance {head['threshold']:.2f}, "
-            f"the highest both mean curves reach (paper: {fmt(row['paper'], q)})." + extra
+            f"the highest both mean curves reach (paper: {fmt(row['paper'], unit)})." + extra
         )
     cap = " (the cap)" if head["threshold"] >= LEVEL_CAP else ", the highest both mean curves reach"
     interval = (
-        f"; 95 % interval {fmt(row['ci_low'], q)} to {fmt(row['ci_high'], q)}"
+        f"; 95 % interval {fmt(row['ci_low'], unit)} to {fmt(row['ci_high'], unit)}"
         if _finite(row["ci_low"])
         else ""
     )
     text = (
         f"Headline: at normalised performance {head['threshold']:.2f}{cap}, SHIV needs "
-        f"{fmt(row['ours'], q)} fewer labels than DAgger ({head['labels_shiv']:.0f} vs "
-        f"{head['labels_dagger']:.0f}{interval}; paper: {fmt(row['paper'], q)})"
+        f"{fmt(row['ours'], unit)} fewer labels than DAgger ({head['labels_shiv']:.0f} vs "
+        f"{head['labels_dagger']:.0f}{interval}; paper: {fmt(row['paper'], unit)})"
     )
     v = verdict(row)
     if _finite(row["ci_low"]) and not row["ci_low"] <= row["ours"] <= row["ci_high"]:
@@ -254,9 +213,9 @@ def random_sentence(artifact: str, out_dir: Path) -> str:
     r = pd.read_csv(path).iloc[0]
     if not _finite(r["difference"]):
         return "The random control did not run, so SHIV is not compared with it."
-    q = "_shiv_minus_random"
+    unit: Unit = "normalised performance difference"
     interval = (
-        f", 95 % interval {fmt(r['ci_low'], q)} to {fmt(r['ci_high'], q)}"
+        f", 95 % interval {fmt(r['ci_low'], unit)} to {fmt(r['ci_high'], unit)}"
         if _finite(r["ci_low"])
         else ""
     )
@@ -264,7 +223,7 @@ def random_sentence(artifact: str, out_dir: Path) -> str:
         "Against the random control, which asks as many states as SHIV at every iteration of "
         "the same seed (measure: SHIV's normalised performance minus random's, paired by seed "
         f"and averaged over the online iterations, {int(r['n_seeds'])} seeds): "
-        f"{fmt(r['difference'], q)}{interval}; "
+        f"{fmt(r['difference'], unit)}{interval}; "
         f"{verdict_against(r['ci_low'], r['ci_high'], 'SHIV', 'random')}."
     )
 
@@ -285,10 +244,10 @@ def fig6_sentence(rows: pd.DataFrame) -> str:
     gaps = (measured["ours"] - measured["paper"]).abs()
     worst = measured.loc[gaps.idxmax()]
     side = "lower" if worst["ours"] < worst["paper"] else "higher"
-    gap = points(worst["ours"] - worst["paper"], "fig6_")
+    gap = points(worst["ours"] - worst["paper"], "percent")
     query = rows[rows["quantity"] == "fig6_query_rate_shiv"]["ours"]
     flags = (
-        f"; SHIV flags {fmt(float(query.iloc[0]), 'fig6_')} of the roll-out states"
+        f"; SHIV flags {fmt(float(query.iloc[0]), 'percent')} of the roll-out states"
         if len(query) and _finite(float(query.iloc[0]))
         else ""
     )
@@ -309,9 +268,10 @@ def fig6_sentence(rows: pd.DataFrame) -> str:
         if against
         else ""
     )
+    paper_ranking = " < ".join(BY_NAME["fig6_query_selection"].paper_ranking())
     return (
         f"{inside} of {len(measured)} paper miss rates lie within our 95 % intervals; our miss "
-        f"rates order the selectors {ranking} (paper: {' < '.join(FIG6_PAPER_ORDER)}), and the "
+        f"rates order the selectors {ranking} (paper: {paper_ranking}), and the "
         f"largest difference is {worst['selector']}, {gap} "
         f"{side} than the paper's{flags}.{random_text}"
     )
@@ -338,7 +298,7 @@ def table1_sentence(rows: pd.DataFrame, results: pd.DataFrame | None) -> str:
         if _finite(first["ours"]) and _finite(last["ours"]) and last["ours"] < first["ours"]
         else "does not hold"
     )
-    lo, hi = fmt(first["ours"], "table1_labels"), fmt(last["ours"], "table1_labels")
+    lo, hi = fmt(first["ours"], "states labelled"), fmt(last["ours"], "states labelled")
     performances = (
         f"{why}; " if why is not None else f"{inside(perf)} of {len(perf)} paper performances and "
     )
@@ -347,7 +307,7 @@ def table1_sentence(rows: pd.DataFrame, results: pd.DataFrame | None) -> str:
         f"{len(labels)} paper label counts lie within our 95 % intervals; the paper's trend of "
         f"fewer states labelled at larger sigma {trend} in ours ({lo} labels at sigma 1, "
         f"{hi} at sigma 350; paper: "
-        f"{fmt(first['paper'], 'table1_labels')} and {fmt(last['paper'], 'table1_labels')})."
+        f"{fmt(first['paper'], 'states labelled')} and {fmt(last['paper'], 'states labelled')})."
     )
 
 
@@ -371,18 +331,19 @@ def artifact_section(
 ) -> str:
     """The report section of one artifact: its figure or table, numbers and sentences."""
     facts = run_facts(results)
-    parts = [f"## {TITLES[artifact]}", ""]
-    figure = out_dir / FIGURES[artifact]
-    if artifact == "table1_sigma_sensitivity":
+    entry = BY_NAME[artifact]
+    parts = [f"## {entry.title}", ""]
+    figure = out_dir / entry.figure
+    if entry.kind == "sigma_table":
         parts.append(figure.read_text().strip() if figure.is_file() else "(table not produced)")
     elif figure.is_file():
-        parts.append(f"![{TITLES[artifact]}]({FIGURES[artifact]})")
+        parts.append(f"![{entry.title}]({entry.figure})")
     else:
         parts.append("(figure not produced)")
     parts += ["", quantity_table(rows), ""]
-    if artifact == "fig6_query_selection":
+    if entry.kind == "query_selection":
         sentence = fig6_sentence(rows)
-    elif artifact == "table1_sigma_sensitivity":
+    elif entry.kind == "sigma_table":
         sentence = table1_sentence(rows, results)
     else:
         sentence = reduction_sentence(rows.iloc[0], out_dir / f"{artifact}_reduction.csv", results)
@@ -392,12 +353,10 @@ def artifact_section(
             sentence += f"\n\n{text}"
         curve_png = out_dir / f"{artifact}_reduction_curve.png"
         if curve_png.is_file():
-            sentence += (
-                f"\n\n![{TITLES[artifact]}: reduction against the threshold]({curve_png.name})"
-            )
+            sentence += f"\n\n![{entry.title}: reduction against the threshold]({curve_png.name})"
     parts.append(sentence)
     if facts["n_seeds"]:
-        parts += ["", SETUP[artifact].format(**facts)]
+        parts += ["", entry.setup.format(**facts)]
         sizes = [f"{facts['n_seeds']} seeds"]
         if facts["iterations"] is not None:
             sizes.append(f"{facts['iterations']} iterations")
@@ -445,19 +404,15 @@ def write_report(
         quantity_table(summary),
         "",
     ]
-    for artifact in TITLES:
-        rows = summary[summary["artifact"] == artifact]
-        if artifact not in sweep_dirs:
+    for entry in ARTIFACTS:
+        rows = summary[summary["artifact"] == entry.name]
+        if entry.name not in sweep_dirs:
             continue
         try:
-            results = load_results(sweep_dirs[artifact])
+            results = load_results(sweep_dirs[entry.name])
         except FileNotFoundError:
             results = None
-        sections.append(artifact_section(artifact, rows, out, results, ablations))
+        sections.append(artifact_section(entry.name, rows, out, results, ablations))
     if ablations is not None:
         sections += ["## Ablations: departures and readings", "", ablation_markdown(ablations), ""]
-    path = out / "REPORT.md"
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text("\n".join(sections))
-    tmp.replace(path)
-    return path
+    return write_text_atomic("\n".join(sections), out / "REPORT.md")

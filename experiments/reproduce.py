@@ -1,7 +1,8 @@
 """``python -m shiv.experiments.reproduce``: every figure and table of the paper, resumably.
 
-Runs each paper sweep (``conf/sweep/<artifact>.yaml``) as one ``shiv-run -m`` multirun in
-a subprocess, through a Hydra launcher plugin (joblib by default; Ray or submitit when asked),
+Runs each paper sweep (``conf/sweep/<artifact>.yaml``, for every artifact of
+:mod:`shiv.experiments.registry`, in its order) as one ``shiv-run -m`` multirun in a
+subprocess, through a Hydra launcher plugin (joblib by default; Ray or submitit when asked),
 then aggregates the saved results into the artifacts, ``summary.csv`` and ``REPORT.md``.
 
 Stages, in order: each paper sweep; after each learning-curve sweep (Fig. 3, 4, 5) its
@@ -30,40 +31,30 @@ from __future__ import annotations
 import argparse
 import ctypes
 import os
-import re
 import signal
 import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import pandas as pd
-import yaml
 from filelock import FileLock, Timeout
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.override_parser.types import RangeSweep
 
 from shiv.app.memory import prefer_small_pages
 from shiv.experiments.ablations import ABLATIONS, Ablation, ablation_table, write_ablation_table
 from shiv.experiments.artifacts import aggregate
 from shiv.experiments.progress import SweepProgress
+from shiv.experiments.registry import NAMES, artifact, compose_sweep, expand, jobs
 from shiv.experiments.report import write_report
 from shiv.experiments.summary import build_summary, write_summary
 
-SWEEPS = (
-    "fig3_driving",
-    "fig4_grasping",
-    "fig5_needle",
-    "fig6_query_selection",
-    "table1_sigma_sensitivity",
-)
-#: Sweeps followed by a random control matched to SHIV's queries per iteration.
-RANDOM_CONTROL = ("fig3_driving", "fig4_grasping", "fig5_needle")
 SCALES = ("paper", "quick")
 LAUNCHERS = ("joblib", "ray", "submitit_local", "submitit_slurm")
-#: Seeds (tracks, trials, start poses) per sweep at quick scale; paper scale uses the yaml's.
+#: Seeds (tracks, trials, start poses) per sweep at quick scale; paper scale uses the sweep's.
 QUICK_SEEDS = 3
-_RANGE = re.compile(r"^\s*range\(\s*(-?\d+)\s*,\s*(-?\d+)\s*\)\s*$")
 
 
 @dataclass
@@ -78,6 +69,8 @@ class SweepPlan:
     #: ``<artifact>+random`` or ``ablation:<name>``).
     artifact: str = ""
     kind: str = "main"
+    #: The sweeper's parameters of every job (e.g. ``{"method": "shiv", "seed": "2"}``).
+    jobs: list[dict[str, str]] = field(default_factory=list)
 
     def command(self) -> list[str]:
         """The subprocess command: ``shiv-run -m`` through :mod:`shiv.experiments.sweep_process`,
@@ -85,27 +78,14 @@ class SweepPlan:
         return [sys.executable, "-m", "shiv.experiments.sweep_process", "-m", *self.overrides]
 
 
-def sweep_spec(name: str) -> dict:
-    """The ``hydra`` part of ``conf/sweep/<name>.yaml`` (its sweeper params and subdir)."""
-    text = resources.files("shiv.conf").joinpath("sweep", f"{name}.yaml").read_text()
-    return (yaml.safe_load(text) or {}).get("hydra", {})
-
-
-def n_values(value: object) -> int:
-    """How many values a sweeper parameter takes: ``range(a,b)`` or a comma list."""
-    text = str(value)
-    if match := _RANGE.match(text):
-        return max(0, int(match.group(2)) - int(match.group(1)))
-    return len([v for v in text.split(",") if v.strip()])
-
-
-def seed_range(value: object, n_seeds: int) -> str:
-    """The first ``n_seeds`` seeds of a sweep's ``range(a,b)`` seed parameter."""
-    match = _RANGE.match(str(value))
-    if not match:
-        raise ValueError(f"the sweep's seed parameter {value!r} is not of the form range(a,b)")
-    start = int(match.group(1))
-    return f"range({start},{start + n_seeds})"
+def first_seeds(value: str, n_seeds: int) -> str:
+    """The first ``n_seeds`` of a sweep's seed parameter: ``range(a,a+n)`` for a range of
+    step 1, else the comma list of its first values."""
+    (override,) = OverridesParser.create().parse_overrides([f"seed={value}"])
+    sweep = override.value()
+    if isinstance(sweep, RangeSweep) and sweep.step == 1:
+        return f"range({int(sweep.start)},{int(sweep.start) + n_seeds})"
+    return ",".join(expand("seed", value)[:n_seeds])
 
 
 def plan_sweep(
@@ -123,16 +103,17 @@ def plan_sweep(
 ) -> SweepPlan:
     """The launch of sweep ``name`` at ``scale`` below ``root``.
 
-    ``seeds`` (default: the yaml's seeds at paper scale, :data:`QUICK_SEEDS` at quick
+    ``seeds`` (default: the sweep's seeds at paper scale, :data:`QUICK_SEEDS` at quick
     scale) replaces the sweep's seed range by its first ``seeds`` values; a seed count other
     than the scale's default gets its own directory so aggregates never mix seed sets.
     ``methods`` replaces the sweep's method list, ``more`` adds overrides to every job,
     ``directory`` (default ``name``) is the sweep's directory below ``root/<scale label>``,
     and ``n_seeds`` (at most the run's seed count) runs only the first ``n_seeds`` seeds.
     """
-    spec = sweep_spec(name)
-    params = dict(spec.get("sweeper", {}).get("params", {}))
-    default_seeds = n_values(params["seed"]) if scale == "paper" else QUICK_SEEDS
+    spec = compose_sweep(name)
+    params = dict(spec.params)
+    sweep_seeds = len(expand("seed", params["seed"]))
+    default_seeds = sweep_seeds if scale == "paper" else QUICK_SEEDS
     run_seeds = default_seeds if seeds is None else seeds
     if run_seeds < 1:
         raise ValueError(f"seeds={run_seeds} is not allowed: at least one seed per sweep")
@@ -146,10 +127,10 @@ def plan_sweep(
         f"hydra/launcher={launcher}",
         f"hydra.sweep.dir={sweep_dir}",
     ]
-    if "subdir" in spec.get("sweep", {}):
-        overrides.append(f"hydra.sweep.subdir={spec['sweep']['subdir']}")
-    if run_seeds != n_values(params["seed"]):
-        params["seed"] = seed_range(params["seed"], run_seeds)
+    if spec.subdir is not None:
+        overrides.append(f"hydra.sweep.subdir={spec.subdir}")
+    if run_seeds != sweep_seeds:
+        params["seed"] = first_seeds(params["seed"], run_seeds)
         overrides.append(f"hydra.sweeper.params.seed='{params['seed']}'")
     if methods is not None:
         params["method"] = ",".join(methods)
@@ -158,12 +139,12 @@ def plan_sweep(
             # The primary config too, so that method-specific overrides (e.g. the random
             # control's method.match_dir) apply to a config that has them.
             overrides.append(f"method={methods[0]}")
-    if "aggregate" in spec.get("callbacks", {}):
+    if spec.aggregates:
         overrides.append("~hydra.callbacks.aggregate")
-    n_runs = 1
-    for value in params.values():
-        n_runs *= n_values(value)
-    return SweepPlan(name, sweep_dir, n_runs, [*overrides, *more, *extra], artifact=name)
+    job_list = jobs(params)
+    return SweepPlan(
+        name, sweep_dir, len(job_list), [*overrides, *more, *extra], artifact=name, jobs=job_list
+    )
 
 
 def plan_random_control(
@@ -191,7 +172,7 @@ def plan_ablation(
     """An ablation's sweep: its artifact's sweep with the ablation's methods and overrides,
     into ``ablations/<name>`` (``ablations/<name>-<n>seeds`` when it runs fewer seeds)."""
     n_seeds = ablation.paper_seeds if scale == "paper" and seeds is None else None
-    methods = ablation.methods if ablation.artifact in RANDOM_CONTROL else None
+    methods = ablation.methods if "method" in compose_sweep(ablation.artifact).params else None
     directory = ablation.directory + (f"-{n_seeds}seeds" if n_seeds else "")
     plan = plan_sweep(
         ablation.artifact,
@@ -223,7 +204,7 @@ def plan_all(
     for name in names:
         main = plan_sweep(name, scale, root, launcher, seeds, extra)
         plans.append(main)
-        if name in RANDOM_CONTROL:
+        if artifact(name).random_control:
             plans.append(plan_random_control(main, scale, root, launcher, seeds, extra))
     if ablations:
         plans += [
@@ -329,7 +310,7 @@ def write_outputs(
     ablations = ablation_table(done, ablation_dirs or {})
     write_ablation_table(ablations, out / "ablations.csv")
     summary = build_summary(out, done, scale)
-    missing = sorted({name.split("+")[0] for name in failed or []} & set(SWEEPS) - set(done))
+    missing = sorted({name.split("+")[0] for name in failed or []} & set(NAMES) - set(done))
     previous_path = out / "summary.csv"
     if missing and previous_path.is_file():
         previous = pd.read_csv(previous_path)
@@ -391,10 +372,10 @@ def reproduce(
     """Run the sweeps, aggregate and report. Returns 0, or 1 if a sweep failed."""
     if scale not in SCALES:
         raise ValueError(f"scale={scale!r} is not allowed: one of {SCALES}")
-    names = list(only) if only else list(SWEEPS)
-    unknown = sorted(set(names) - set(SWEEPS))
+    names = list(only) if only else list(NAMES)
+    unknown = sorted(set(names) - set(NAMES))
     if unknown:
-        raise ValueError(f"unknown sweeps {unknown}: choose from {list(SWEEPS)}")
+        raise ValueError(f"unknown sweeps {unknown}: choose from {list(NAMES)}")
     out = Path(out)
     root = out / "sweeps"
     plans = plan_all(names, scale, root, launcher, seeds, list(extra or []), ablations)
@@ -510,7 +491,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--seeds", type=int, default=None, help="seeds per sweep")
     parser.add_argument(
-        "--only", default=None, help=f"comma-separated subset of {', '.join(SWEEPS)}"
+        "--only", default=None, help=f"comma-separated subset of {', '.join(NAMES)}"
     )
     parser.add_argument(
         "--no-ablations",

@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from shiv.atomic import write_csv_atomic
+from shiv.atomic import write_csv_atomic, write_text_atomic
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import pad_runs, with_performance
-from shiv.experiments.reference import paper_values
+from shiv.experiments.registry import BY_NAME
 
 SIGMA = "method.sigma"
 
@@ -23,12 +23,12 @@ def summarise(frame: pd.DataFrame) -> pd.DataFrame:
     """
     data = with_performance(pad_runs(frame, run_keys=[SIGMA, "seed"]))
     final = data[data["iteration"] == data["iteration"].max()]
-    paper = {float(k): v for k, v in paper_values()["table1"].items()}
+    paper = BY_NAME["table1_sigma_sensitivity"].paper_table
     rows = []
     for sigma, cell in final.groupby(SIGMA):
         n = len(cell)
         se = np.sqrt(n) if n > 1 else np.inf
-        ref = paper.get(float(sigma), [np.nan, np.nan])
+        ref = paper.get(float(sigma), (np.nan, np.nan))
         rows.append(
             {
                 "sigma": float(sigma),
@@ -69,8 +69,5 @@ def make_sigma_table(
     out = Path(out_dir)
     summary = summarise(load_results(results_root, skip_unfinished))
     write_csv_atomic(summary, out / "table1_sigma_sensitivity.csv")
-    md = out / "table1_sigma_sensitivity.md"
-    tmp = md.with_name(f".{md.name}.tmp")
-    tmp.write_text(to_markdown(summary))
-    tmp.replace(md)
+    write_text_atomic(to_markdown(summary), out / "table1_sigma_sensitivity.md")
     return summary

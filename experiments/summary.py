@@ -1,6 +1,8 @@
 """``summary.csv``: one row per headline quantity of the paper, ours beside the paper's.
 
-Columns ``artifact, quantity, paper, ours, ci_low, ci_high, scale``. The quantities:
+Columns ``artifact, quantity, unit, paper, ours, ci_low, ci_high, scale``. The quantities, their
+units and the paper's values come from the registry
+(:meth:`shiv.experiments.registry.Artifact.quantities`):
 
 - ``{driving,grasping,needle}_query_reduction``: the headline, 1 - L_SHIV / L_DAgger at the
   highest normalised performance both mean curves reach, capped at 0.95 (a fraction), with
@@ -16,7 +18,7 @@ Columns ``artifact, quantity, paper, ours, ci_low, ci_high, scale``. The quantit
   ``fig6_beats_random_<selector>``: the mean over tracks of (random's expected miss - the
   selector's miss), in percentage points;
 - ``table1_performance_sigma_<s>`` and ``table1_labels_sigma_<s>``: final normalised
-  performance and states labelled for SHIV with bandwidth s.
+  performance and states labelled for SHIV with bandwidth s, for each s the sweep runs.
 
 Every interval is a 95 % percentile bootstrap over seeds with a fixed generator seed, so the
 file is identical whenever the runs are.
@@ -32,24 +34,26 @@ import pandas as pd
 
 from shiv.atomic import write_csv_atomic
 from shiv.experiments.io import load_results
-from shiv.experiments.measures import N_BOOT, PAPER_THRESHOLDS, bootstrap_mean, pad_runs
-from shiv.experiments.query_selection_figure import ORDER as FIG6_SELECTORS
+from shiv.experiments.measures import N_BOOT, bootstrap_mean, pad_runs
 from shiv.experiments.query_selection_figure import random_advantage
-from shiv.experiments.reference import paper_values
+from shiv.experiments.registry import ARTIFACTS, BY_NAME, PAPER_THRESHOLDS, Quantity
 from shiv.experiments.sigma_table import SIGMA, summarise
 
-COLUMNS = ["artifact", "quantity", "paper", "ours", "ci_low", "ci_high", "scale"]
-LEARNING_CURVES = {
-    "fig3_driving": "driving_query_reduction",
-    "fig4_grasping": "grasping_query_reduction",
-    "fig5_needle": "needle_query_reduction",
-}
-TABLE1_SIGMAS = (1, 50, 150, 200, 250, 350)
+COLUMNS = ["artifact", "quantity", "unit", "paper", "ours", "ci_low", "ci_high", "scale"]
 NAN = float("nan")
 
 
-def _domain(artifact: str) -> str:
-    return LEARNING_CURVES[artifact].removesuffix("_query_reduction")
+def _row(artifact: str, quantity: Quantity, ours: float, low: float, high: float) -> dict:
+    """A row of ``summary.csv`` for ``quantity`` of ``artifact`` (the scale is added last)."""
+    return {
+        "artifact": artifact,
+        "quantity": quantity.name,
+        "unit": quantity.unit,
+        "paper": quantity.paper,
+        "ours": ours,
+        "ci_low": low,
+        "ci_high": high,
+    }
 
 
 def _reduction_value(row: pd.Series) -> tuple[float, float, float]:
@@ -65,79 +69,55 @@ def _reduction_value(row: pd.Series) -> tuple[float, float, float]:
 def reduction_rows(artifact: str, artifact_dir: Path | None) -> list[dict]:
     """The headline reduction of a learning-curve artifact (NaN if it was not produced), its
     level, the reduction at the paper's thresholds, and SHIV against the random control."""
-    paper = float(paper_values()["query_reduction"][artifact])
-    domain = _domain(artifact)
-    head_row = {"artifact": artifact, "quantity": LEARNING_CURVES[artifact], "paper": paper}
-    level_row = {"artifact": artifact, "quantity": f"{domain}_headline_level", "paper": NAN}
-    extra = [
-        {"artifact": artifact, "quantity": f"{domain}_at_{t:g}_query_reduction", "paper": NAN}
-        for t in PAPER_THRESHOLDS
-    ]
-    random_row = {"artifact": artifact, "quantity": f"{domain}_shiv_minus_random", "paper": NAN}
-    empty = {"ours": NAN, "ci_low": NAN, "ci_high": NAN}
+    head_q, level_q, *at_q, random_q = BY_NAME[artifact].quantities()
     path = artifact_dir / f"{artifact}_reduction.csv" if artifact_dir is not None else None
     if path is None or not path.is_file():
-        return [{**r, **empty} for r in (head_row, level_row, *extra, random_row)]
+        return [_row(artifact, q, NAN, NAN, NAN) for q in (head_q, level_q, *at_q, random_q)]
     table = pd.read_csv(path)
     head = table.iloc[0]  # the headline level comes first
-    ours, low, high = _reduction_value(head)
     rows = [
-        {**head_row, "ours": ours, "ci_low": low, "ci_high": high},
-        {**level_row, "ours": float(head["threshold"]), "ci_low": NAN, "ci_high": NAN},
+        _row(artifact, head_q, *_reduction_value(head)),
+        _row(artifact, level_q, float(head["threshold"]), NAN, NAN),
     ]
     rest = table[table["kind"] == "threshold"] if "kind" in table else table.iloc[1:]
     by_threshold = rest.set_index("threshold")
-    for t, row in zip(PAPER_THRESHOLDS, extra, strict=True):
+    for t, quantity in zip(PAPER_THRESHOLDS, at_q, strict=True):
         if t in by_threshold.index:
-            value, low, high = _reduction_value(by_threshold.loc[t])
-            rows.append({**row, "ours": value, "ci_low": low, "ci_high": high})
+            rows.append(_row(artifact, quantity, *_reduction_value(by_threshold.loc[t])))
         else:
-            rows.append({**row, **empty})
+            rows.append(_row(artifact, quantity, NAN, NAN, NAN))
     random_path = artifact_dir / f"{artifact}_random.csv"
     if random_path.is_file():
         r = pd.read_csv(random_path).iloc[0]
-        rows.append(
-            {
-                **random_row,
-                "ours": float(r["difference"]),
-                "ci_low": float(r["ci_low"]),
-                "ci_high": float(r["ci_high"]),
-            }
-        )
+        values = (float(r["difference"]), float(r["ci_low"]), float(r["ci_high"]))
+        rows.append(_row(artifact, random_q, *values))
     else:
-        rows.append({**random_row, **empty})
+        rows.append(_row(artifact, random_q, NAN, NAN, NAN))
     return rows
 
 
 def fig6_rows(frame: pd.DataFrame | None) -> list[dict]:
     """Miss rate and query rate per selector in the paper's order, then the random control's
     expected miss rate at each selector's query rate and the selector's advantage over it."""
-    paper = paper_values()["fig6_miss_rate_percent"]
+    entry = BY_NAME["fig6_query_selection"]
     rows = []
-    for measure in ("miss_rate", "query_rate", "random_miss_rate", "beats_random"):
-        for name in FIG6_SELECTORS:
-            if frame is None:
-                values = pd.Series(dtype=float)
+    for quantity in entry.quantities():
+        measure, name = quantity.measure, quantity.of
+        if frame is None:
+            values = pd.Series(dtype=float)
+        else:
+            cell = frame[frame["selector"] == name]
+            if measure == "random_miss_rate":
+                values = 100.0 - cell["query_rate"]
+            elif measure == "beats_random":
+                values = random_advantage(cell)
             else:
-                cell = frame[frame["selector"] == name]
-                if measure == "random_miss_rate":
-                    values = 100.0 - cell["query_rate"]
-                elif measure == "beats_random":
-                    values = random_advantage(cell)
-                else:
-                    values = cell[measure]
-            finite = values.dropna()
-            low, high = bootstrap_mean(finite, n_boot=N_BOOT)
-            rows.append(
-                {
-                    "artifact": "fig6_query_selection",
-                    "quantity": f"fig6_{measure}_{name}",
-                    "paper": float(paper.get(name, NAN)) if measure == "miss_rate" else NAN,
-                    "ours": float(finite.mean()) if len(finite) else NAN,
-                    "ci_low": low,
-                    "ci_high": high,
-                }
-            )
+                values = cell[measure]
+        finite = values.dropna()
+        low, high = bootstrap_mean(finite, n_boot=N_BOOT)
+        rows.append(
+            _row(entry.name, quantity, float(finite.mean()) if len(finite) else NAN, low, high)
+        )
     return rows
 
 
@@ -180,8 +160,8 @@ def bootstrap_final_performance(
 
 
 def table1_rows(frame: pd.DataFrame | None) -> list[dict]:
-    """Final performance and states labelled per sigma of Table I."""
-    paper = {float(k): v for k, v in paper_values()["table1"].items()}
+    """Final performance and states labelled per sigma of Table I (the sigmas its sweep runs)."""
+    entry = BY_NAME["table1_sigma_sensitivity"]
     summary = summarise(frame) if frame is not None else pd.DataFrame(columns=["sigma"])
     by_sigma = summary.set_index("sigma")
     perf_ci = bootstrap_final_performance(frame) if frame is not None else {}
@@ -190,30 +170,19 @@ def table1_rows(frame: pd.DataFrame | None) -> list[dict]:
         padded = pad_runs(frame, run_keys=[SIGMA, "seed"])
         final_labels = padded[padded["iteration"] == padded["iteration"].max()]
     rows = []
-    for measure, column, index in (
-        ("performance", "performance_mean", 0),
-        ("labels", "states_labeled_mean", 1),
-    ):
-        for sigma in TABLE1_SIGMAS:
-            s = float(sigma)
-            have = s in by_sigma.index
-            if measure == "performance":
-                low, high = perf_ci.get(s, (NAN, NAN))
-            elif have:
-                labels = final_labels.loc[final_labels[SIGMA].astype(float) == s, "states_labeled"]
-                low, high = bootstrap_mean(labels, n_boot=N_BOOT)
-            else:
-                low, high = NAN, NAN
-            rows.append(
-                {
-                    "artifact": "table1_sigma_sensitivity",
-                    "quantity": f"table1_{measure}_sigma_{sigma}",
-                    "paper": float(paper[s][index]) if s in paper else NAN,
-                    "ours": float(by_sigma.loc[s, column]) if have else NAN,
-                    "ci_low": low,
-                    "ci_high": high,
-                }
-            )
+    for quantity in entry.quantities():
+        measure, s = quantity.measure, float(quantity.of)
+        have = s in by_sigma.index
+        if measure == "performance":
+            low, high = perf_ci.get(s, (NAN, NAN))
+        elif have:
+            labels = final_labels.loc[final_labels[SIGMA].astype(float) == s, "states_labeled"]
+            low, high = bootstrap_mean(labels, n_boot=N_BOOT)
+        else:
+            low, high = NAN, NAN
+        column = "performance_mean" if measure == "performance" else "states_labeled_mean"
+        ours = float(by_sigma.loc[s, column]) if have else NAN
+        rows.append(_row(entry.name, quantity, ours, low, high))
     return rows
 
 
@@ -236,10 +205,14 @@ def build_summary(
             return None
 
     rows: list[dict] = []
-    for artifact in LEARNING_CURVES:
-        rows += reduction_rows(artifact, artifact_dir if artifact in sweep_dirs else None)
-    rows += fig6_rows(runs("fig6_query_selection"))
-    rows += table1_rows(runs("table1_sigma_sensitivity"))
+    for entry in ARTIFACTS:
+        if entry.kind == "learning_curve":
+            directory = artifact_dir if entry.name in sweep_dirs else None
+            rows += reduction_rows(entry.name, directory)
+        elif entry.kind == "query_selection":
+            rows += fig6_rows(runs(entry.name))
+        else:
+            rows += table1_rows(runs(entry.name))
     summary = pd.DataFrame(rows)
     summary["scale"] = scale
     return summary[COLUMNS]

@@ -95,7 +95,7 @@ def test_shiv_aggregate_gives_one_line_for_bad_directories(sweep, tmp_path, caps
 def test_no_verdict_against_the_paper_below_paper_scale():
     from shiv.experiments.report import verdict
 
-    row = {"quantity": "needle_query_reduction", "paper": 67.0, "ours": 60.0}
+    row = {"quantity": "needle_query_reduction", "unit": "fraction", "paper": 67.0, "ours": 60.0}
     quick = pd.Series({**row, "ci_low": 50.0, "ci_high": 70.0, "scale": "quick"})
     paper = pd.Series({**row, "ci_low": 50.0, "ci_high": 70.0, "scale": "paper"})
     assert verdict(quick) == "not comparable at quick scale"
@@ -140,6 +140,7 @@ def test_report_warns_when_the_headline_lies_outside_its_interval(tmp_path):
     row = pd.Series(
         {
             "quantity": "needle_query_reduction",
+            "unit": "fraction",
             "paper": 67.0,
             "ours": 14.2,
             "ci_low": 19.6,

@@ -28,11 +28,10 @@ from shiv.experiments.ablations import ABLATIONS, BY_NAME, ablation_table, eps_s
 from shiv.experiments.ablations import to_markdown as ablation_markdown
 from shiv.experiments.artifacts import aggregate
 from shiv.experiments.measures import bootstrap_mean
+from shiv.experiments.registry import LEARNING_CURVES, NAMES
 from shiv.experiments.report import write_report
 from shiv.experiments.reproduce import (
     QUICK_SEEDS,
-    RANDOM_CONTROL,
-    SWEEPS,
     main,
     plan_all,
     plan_sweep,
@@ -111,7 +110,7 @@ def test_seed_override_keeps_the_sweeps_first_seed_and_gets_its_own_directory(tm
 
 
 def test_each_learning_curve_sweep_is_followed_by_its_matched_random_control(tmp_path):
-    plans = plan_all(list(SWEEPS), "quick", tmp_path, "joblib", None, [], ablations=False)
+    plans = plan_all(list(NAMES), "quick", tmp_path, "joblib", None, [], ablations=False)
     names = [p.name for p in plans]
     assert names == [
         "fig3_driving",
@@ -123,7 +122,7 @@ def test_each_learning_curve_sweep_is_followed_by_its_matched_random_control(tmp
         "fig6_query_selection",
         "table1_sigma_sensitivity",
     ]
-    for name in RANDOM_CONTROL:
+    for name in LEARNING_CURVES:
         main_plan, random = plans[names.index(name)], plans[names.index(f"{name}+random")]
         assert random.sweep_dir == main_plan.sweep_dir  # lands in random/seed<N> beside them
         assert random.kind == "random" and random.n_runs == QUICK_SEEDS
@@ -137,7 +136,7 @@ def test_each_learning_curve_sweep_is_followed_by_its_matched_random_control(tmp
 
 
 def test_ablations_run_into_their_own_directories_with_their_overrides(tmp_path):
-    quick = plan_all(list(SWEEPS), "quick", tmp_path, "joblib", None, [])
+    quick = plan_all(list(NAMES), "quick", tmp_path, "joblib", None, [])
     ablations = [p for p in quick if p.kind == "ablation"]
     assert [p.name for p in ablations] == [f"ablation:{a.name}" for a in ABLATIONS]
     main_dirs = {p.sweep_dir for p in quick if p.kind == "main"}
@@ -271,7 +270,7 @@ def synthetic(tmp_path_factory):
     (once per module: aggregation bootstraps every curve; tests only read it, or rewrite
     the report, which is deterministic)."""
     tmp_path = tmp_path_factory.mktemp("synthetic")
-    sweeps = {name: tmp_path / "sweeps" / name for name in SWEEPS}
+    sweeps = {name: tmp_path / "sweeps" / name for name in NAMES}
     learning_runs(sweeps["fig3_driving"], "driving")
     learning_runs(sweeps["fig4_grasping"], "grasping")
     learning_runs(sweeps["fig5_needle"], "needle")
@@ -515,10 +514,10 @@ def test_report_gives_the_reduction_at_the_highest_threshold_both_curves_reach()
             "ci_high": [0.64, float("nan"), 0.529, 0.4],
         }
     )
-    text = lower_threshold_sentence(reductions, "needle_query_reduction")
+    text = lower_threshold_sentence(reductions, "fraction")
     assert "At 0.80" in text and "43.5 %" in text and "314 vs 555" in text
     assert "35.5 % to 52.9 %" in text
-    assert lower_threshold_sentence(reductions.iloc[:2], "needle_query_reduction") == ""
+    assert lower_threshold_sentence(reductions.iloc[:2], "fraction") == ""
 
 
 def test_an_unreached_headline_threshold_has_no_interval_in_the_summary(tmp_path):

@@ -13,7 +13,7 @@ progress: false
 
 hydra:
   sweep:
-    dir: outputs/sweeps/fig3_driving/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/sweeps/${hydra.runtime.choices.sweep}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${method.name}/seed${seed}
   sweeper:
     params:
@@ -22,4 +22,4 @@ hydra:
   callbacks:
     aggregate:
       _target_: shiv.experiments.callbacks.AggregateArtifact
-      artifact: fig3_driving
+      artifact: ${hydra.runtime.choices.sweep}

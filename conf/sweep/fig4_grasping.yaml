@@ -13,7 +13,7 @@ progress: false
 
 hydra:
   sweep:
-    dir: outputs/sweeps/fig4_grasping/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/sweeps/${hydra.runtime.choices.sweep}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${method.name}/seed${seed}
   sweeper:
     params:
@@ -22,4 +22,4 @@ hydra:
   callbacks:
     aggregate:
       _target_: shiv.experiments.callbacks.AggregateArtifact
-      artifact: fig4_grasping
+      artifact: ${hydra.runtime.choices.sweep}

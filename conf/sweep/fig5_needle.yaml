@@ -15,7 +15,7 @@ progress: false
 
 hydra:
   sweep:
-    dir: outputs/sweeps/fig5_needle/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/sweeps/${hydra.runtime.choices.sweep}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${method.name}/seed${seed}
   sweeper:
     params:
@@ -24,4 +24,4 @@ hydra:
   callbacks:
     aggregate:
       _target_: shiv.experiments.callbacks.AggregateArtifact
-      artifact: fig5_needle
+      artifact: ${hydra.runtime.choices.sweep}

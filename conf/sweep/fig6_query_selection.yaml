@@ -9,7 +9,7 @@ progress: false
 
 hydra:
   sweep:
-    dir: outputs/sweeps/fig6_query_selection/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/sweeps/${hydra.runtime.choices.sweep}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: seed${seed}
   sweeper:
     params:
@@ -17,4 +17,4 @@ hydra:
   callbacks:
     aggregate:
       _target_: shiv.experiments.callbacks.AggregateArtifact
-      artifact: fig6_query_selection
+      artifact: ${hydra.runtime.choices.sweep}

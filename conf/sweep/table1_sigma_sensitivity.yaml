@@ -9,7 +9,7 @@ progress: false
 
 hydra:
   sweep:
-    dir: outputs/sweeps/table1_sigma_sensitivity/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/sweeps/${hydra.runtime.choices.sweep}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: sigma${method.sigma}/seed${seed}
   sweeper:
     params:
@@ -18,4 +18,4 @@ hydra:
   callbacks:
     aggregate:
       _target_: shiv.experiments.callbacks.AggregateArtifact
-      artifact: table1_sigma_sensitivity
+      artifact: ${hydra.runtime.choices.sweep}

@@ -1,0 +1,300 @@
+"""The paper's artifacts, one entry each: the single place the reproduction layer reads them from.
+
+An :class:`Artifact` says everything fixed about a figure or table of Laskey et al. (ICRA 2016):
+its name (also its sweep, ``conf/sweep/<name>.yaml``, and the stem of its files), how it is
+aggregated (``kind``), its REPORT section (heading, the file shown, the sentence on where our
+setup differs from the authors'), the title drawn on its figure, and the paper's reported
+values with where they come from. :meth:`Artifact.quantities` lists its rows of
+``summary.csv``, each with its unit and the paper's value.
+
+What each sweep runs (methods, seeds, Table I's bandwidths) is said once, in the sweep's YAML;
+:func:`compose_sweep` reads it through Hydra's compose API, as ``shiv-run -m`` does.
+
+The order of :data:`ARTIFACTS` is the order of the reproduction's stages, of ``summary.csv``
+and of ``REPORT.md``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cache
+from typing import Literal
+
+from hydra import compose, initialize_config_module
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from omegaconf import OmegaConf
+
+#: How ``summary.csv`` states each quantity, and so how the report prints and compares it.
+Unit = Literal[
+    "fraction",  # a query reduction, 1 - L_SHIV / L_DAgger (printed in %)
+    "normalised performance",  # (C_base - C) / (C_base - C_sup)
+    "normalised performance difference",  # SHIV's minus its random control's (signed)
+    "percent",  # a Fig. 6 rate, % of a roll-out's states or of its truly risky ones
+    "percentage points",  # a difference of Fig. 6 rates (signed)
+    "states labelled",  # a count of labels
+]
+Kind = Literal["learning_curve", "query_selection", "sigma_table"]
+NAN = float("nan")
+
+#: The paper's thresholds of normalised performance besides the headline level (Sec. VI-A:
+#: 0.95 throughout; Fig. 5's text also gives 0.9 and 0.8 for the needle).
+PAPER_THRESHOLDS = (0.95, 0.9, 0.8)
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """One row of ``summary.csv``: its name, its unit and the paper's value (NaN if none);
+    ``measure`` and ``of`` say what the summary computes for it (e.g. ``miss_rate`` of the
+    selector ``shiv``, ``labels`` at sigma ``50``)."""
+
+    name: str
+    unit: Unit
+    paper: float = NAN
+    measure: str = ""
+    of: str = ""
+
+
+@dataclass(frozen=True)
+class Selector:
+    """A bar of Fig. 6: how it is labelled and the miss rate the paper reports (percent)."""
+
+    label: str
+    paper_miss_rate: float
+    paper_miss_rate_se: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class Artifact:
+    """A figure or table of the paper, as the reproduction builds and reports it."""
+
+    name: str
+    kind: Kind
+    #: The REPORT section's heading.
+    title: str
+    #: The file the REPORT section shows: a PNG, or Table I's Markdown.
+    figure: str
+    #: A fact about where our setup differs from the authors'; ``{placeholders}`` are filled
+    #: from the runs' results (:func:`shiv.experiments.report.run_facts`).
+    setup: str
+    #: The title drawn on the figure (learning curves).
+    figure_title: str = ""
+    #: Learning curves: the domain, which prefixes the artifact's quantity names.
+    domain: str = ""
+    #: Learning curves: the paper's query reduction at matched performance (Sec. VI-A).
+    paper_reduction: float = NAN
+    #: Fig. 6: the selectors in the paper's order of bars, with the paper's miss rates (the
+    #: authors' plot data).
+    selectors: Mapping[str, Selector] = field(default_factory=dict)
+    #: Table I: sigma -> (final normalised performance, states labelled) as the paper gives.
+    paper_table: Mapping[float, tuple[float, float]] = field(default_factory=dict)
+
+    @property
+    def random_control(self) -> bool:
+        """Whether the sweep is followed by SHIV's random control (issue 9): the learning
+        curves, where a matched control asks as many states as SHIV per iteration."""
+        return self.kind == "learning_curve"
+
+    def paper_ranking(self) -> list[str]:
+        """Fig. 6: the selectors from the fewest missed risky states to the most, the paper's."""
+        return sorted(self.selectors, key=lambda s: self.selectors[s].paper_miss_rate)
+
+    def quantities(self) -> list[Quantity]:
+        """The artifact's rows of ``summary.csv``, in order (:mod:`shiv.experiments.summary`)."""
+        if self.kind == "learning_curve":
+            d = self.domain
+            return [
+                Quantity(f"{d}_query_reduction", "fraction", self.paper_reduction, "headline"),
+                Quantity(f"{d}_headline_level", "normalised performance", measure="level"),
+                *(
+                    Quantity(f"{d}_at_{t:g}_query_reduction", "fraction", NAN, "at", f"{t:g}")
+                    for t in PAPER_THRESHOLDS
+                ),
+                Quantity(
+                    f"{d}_shiv_minus_random",
+                    "normalised performance difference",
+                    measure="shiv_minus_random",
+                ),
+            ]
+        if self.kind == "query_selection":
+            units: dict[str, Unit] = {
+                "miss_rate": "percent",
+                "query_rate": "percent",
+                "random_miss_rate": "percent",
+                "beats_random": "percentage points",
+            }
+            return [
+                Quantity(
+                    f"fig6_{measure}_{name}",
+                    unit,
+                    selector.paper_miss_rate if measure == "miss_rate" else NAN,
+                    measure,
+                    name,
+                )
+                for measure, unit in units.items()
+                for name, selector in self.selectors.items()
+            ]
+        sigmas = swept_values(self.name, "method.sigma")
+        return [
+            Quantity(
+                f"table1_{measure}_sigma_{sigma}",
+                unit,
+                self.paper_table.get(float(sigma), (NAN, NAN))[column],
+                measure,
+                sigma,
+            )
+            for measure, unit, column in (
+                ("performance", "normalised performance", 0),
+                ("labels", "states labelled", 1),
+            )
+            for sigma in sigmas
+        ]
+
+
+ARTIFACTS: tuple[Artifact, ...] = (
+    Artifact(
+        name="fig3_driving",
+        kind="learning_curve",
+        title="Fig. 3: driving (DAgger vs SHIV)",
+        figure="fig3_driving.png",
+        figure_title="Fig. 3: driving (HOG features)",
+        domain="driving",
+        paper_reduction=0.71,
+        setup=(
+            "Our supervisor is a finite-horizon search planner through a copy of the simulator, "
+            "not the authors' driving supervisor, and our policy sees {feature_dim}-dimensional "
+            "HOG features (paper: 27,926)."
+        ),
+    ),
+    Artifact(
+        name="fig4_grasping",
+        kind="learning_curve",
+        title="Fig. 4: grasping in clutter (DAgger vs SHIV)",
+        figure="fig4_grasping.png",
+        figure_title="Fig. 4: grasping in clutter",
+        domain="grasping",
+        paper_reduction=0.64,
+        setup=(
+            "Our supervisor is a scripted demonstrator with human-like noise in a pymunk "
+            "simulation, where the paper's was a human with a game pad in Box2D."
+        ),
+    ),
+    Artifact(
+        name="fig5_needle",
+        kind="learning_curve",
+        title="Fig. 5: needle insertion (DAgger vs SHIV)",
+        figure="fig5_needle.png",
+        figure_title="Fig. 5: needle insertion",
+        domain="needle",
+        paper_reduction=0.67,
+        setup=(
+            "The surgeon's recordings are not public: our D0 holds {d0_size} states from "
+            "synthetic noisy demonstrations, and our needle moves by the exponential map on "
+            "SE(3) with small noise."
+        ),
+    ),
+    Artifact(
+        name="fig6_query_selection",
+        kind="query_selection",
+        title="Fig. 6: query selection on driving",
+        figure="fig6_query_selection.png",
+        selectors={
+            "confidence": Selector("Confidence", 59, 2),
+            "mmd": Selector("MMD", 45, 4),
+            "qbc": Selector("Query by committee", 40, 4),
+            "novelty": Selector("One-class SVM", 21, 1),
+            "shiv": Selector("SHIV", 15, 2),
+        },
+        setup=(
+            "Truly risky states are those where the D0 policy's control differs from our search "
+            "supervisor's, over {n_seeds} tracks (paper: 50)."
+        ),
+    ),
+    Artifact(
+        name="table1_sigma_sensitivity",
+        kind="sigma_table",
+        title="Table I: SHIV's sensitivity to sigma (driving)",
+        figure="table1_sigma_sensitivity.md",
+        paper_table={
+            1.0: (1.0, 4122),
+            50.0: (1.0, 3864),
+            150.0: (1.0, 1859),
+            200.0: (0.96, 1524),
+            250.0: (0.94, 1536),
+            350.0: (0.45, 521),
+        },
+        setup=(
+            "Each sigma runs SHIV for {iterations} iterations on {n_seeds} tracks "
+            "(paper: 6 iterations, 40 tracks) with our search supervisor."
+        ),
+    ),
+)
+BY_NAME: dict[str, Artifact] = {a.name: a for a in ARTIFACTS}
+NAMES: tuple[str, ...] = tuple(BY_NAME)
+LEARNING_CURVES: tuple[str, ...] = tuple(a.name for a in ARTIFACTS if a.kind == "learning_curve")
+
+
+def artifact(name: str) -> Artifact:
+    """The registry's entry ``name``; a ``KeyError`` naming the choices otherwise."""
+    if name not in BY_NAME:
+        raise KeyError(f"unknown artifact {name!r}; choose one of {sorted(BY_NAME)}")
+    return BY_NAME[name]
+
+
+# --- the sweeps, as Hydra composes them ----------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """The parts of a composed sweep the reproduction plans with: the sweeper's parameters
+    (unexpanded, e.g. ``range(0,40)``), the job subdirectory pattern (unresolved), and whether
+    it aggregates itself when it ends (the ``aggregate`` callback)."""
+
+    params: Mapping[str, str]
+    subdir: str | None
+    aggregates: bool
+
+
+@cache
+def compose_sweep(name: str) -> SweepSpec:
+    """``config`` with ``sweep=<name>``, composed as ``shiv-run -m sweep=<name>`` composes it.
+
+    Composed once per process (Hydra's global state is set up and cleared around it, so it
+    must not be called from inside a running Hydra application).
+    """
+    from shiv.app.config import register_configs
+
+    register_configs()
+    with initialize_config_module(config_module="shiv.conf", version_base=None):
+        cfg = compose("config", overrides=[f"sweep={name}"], return_hydra_config=True)
+    hydra = cfg.hydra
+    params = OmegaConf.to_container(hydra.sweeper.params, resolve=False) or {}
+    subdir = OmegaConf.to_container(hydra.sweep, resolve=False).get("subdir")
+    return SweepSpec(
+        params={str(k): str(v) for k, v in params.items()},
+        subdir=None if subdir is None else str(subdir),
+        aggregates="aggregate" in (hydra.callbacks or {}),
+    )
+
+
+def expand(key: str, value: str) -> list[str]:
+    """The values a sweeper parameter takes (``range(a,b)``, ``a,b,c``, ``x``), as Hydra's
+    basic sweeper expands them."""
+    (override,) = OverridesParser.create().parse_overrides([f"{key}={value}"])
+    if override.is_sweep_override():
+        return [str(v) for v in override.sweep_string_iterator()]
+    return [str(override.value())]
+
+
+def jobs(params: Mapping[str, str]) -> list[dict[str, str]]:
+    """Every job of a sweep with sweeper parameters ``params``: the product of their values,
+    in the basic sweeper's order (the first parameter varies slowest)."""
+    keys = list(params)
+    values = [expand(k, params[k]) for k in keys]
+    return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*values)]
+
+
+def swept_values(name: str, key: str) -> list[str]:
+    """The values sweep ``name`` gives parameter ``key`` (e.g. Table I's ``method.sigma``)."""
+    return expand(key, compose_sweep(name).params[key])
