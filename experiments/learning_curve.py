@@ -26,6 +26,7 @@ from shiv.experiments.measures import (
     N_BOOT,
     PAPER_THRESHOLDS,
     THRESHOLD_GRID,
+    bootstrap_rng,
     can_normalise,
     learning_curves,
     random_control_difference,
@@ -171,12 +172,19 @@ def make_learning_curve(
     if "scale" in frame:
         curves["scale"] = ",".join(sorted(frame["scale"].astype(str).unique()))
     curves_csv = write_csv_atomic(curves, out / f"{artifact}.csv")
-    reduction = reduction_table(frame, THRESHOLDS, n_boot=n_boot)
+    reduction = reduction_table(
+        frame, THRESHOLDS, n_boot=n_boot, rng=bootstrap_rng(f"{artifact}_reduction")
+    )
     reduction_csv = write_csv_atomic(reduction, out / f"{artifact}_reduction.csv")
-    curve = reduction_table(frame, THRESHOLD_GRID, n_boot=n_boot)
+    curve = reduction_table(
+        frame, THRESHOLD_GRID, n_boot=n_boot, rng=bootstrap_rng(f"{artifact}_reduction_curve")
+    )
     curve = curve[curve["kind"] == "threshold"].drop(columns="kind")
     curve_csv = write_csv_atomic(curve, out / f"{artifact}_reduction_curve.csv")
-    random = pd.DataFrame([random_control_difference(frame, n_boot=n_boot)])
+    difference = random_control_difference(
+        frame, n_boot=n_boot, rng=bootstrap_rng(f"{artifact}_random")
+    )
+    random = pd.DataFrame([difference])
     write_csv_atomic(random, out / f"{artifact}_random.csv")
     plot_learning_curves(curves_csv, reduction_csv, out / f"{artifact}.png", title)
     if "supervisor_seconds_mean" in curves and curves["supervisor_seconds_mean"].gt(0).any():

@@ -15,25 +15,52 @@
   (:func:`random_control_difference`): the paired-by-seed difference of normalised
   performance averaged over the online iterations.
 
-Intervals are 95 % percentile bootstraps over seeds with :data:`N_BOOT` resamples drawn from
-``numpy.random.default_rng(0)``, so they are the same on every call. A draw resamples whole
-seeds (every method's run on a drawn seed comes with it: the methods are paired by seed) and
-recomputes C_base, C_sup and the mean curves on the drawn seeds. ``scipy.stats.bootstrap`` is
-not used for the curve measures: their statistic is undefined on draws where a mean curve
-never reaches the level, and those draws are dropped (their share is reported) rather than
-turned into a NaN interval.
+Intervals (:func:`seed_bootstrap`, :func:`bootstrap_mean`) are 95 % percentile intervals of
+``scipy.stats.bootstrap`` with :data:`N_BOOT` resamples. Each interval draws from its own
+``numpy.random.Generator``, derived from the reproduction's seed :data:`BOOTSTRAP_SEED` and the
+quantity's name (:func:`bootstrap_rng`), so the same runs give the same intervals whatever
+else is aggregated and in whatever order. A resample draws whole seeds (every method's run on
+a drawn seed comes with it: the methods are paired by seed) and recomputes C_base, C_sup and
+the mean curves on the drawn seeds.
+
+Undefined resamples. A curve measure may be undefined on a resample: at a fixed threshold, a
+resampled mean curve may never reach it; a normalised measure is undefined where the
+resampled C_base - C_sup is not positive. Such a resample gives NaN, and is not dropped: an
+interval over only the resamples that happen to be defined would describe the measure
+conditioned on the data being favourable. Instead each bound takes the undefined resamples
+at their least favourable: the lower bound is scipy's percentile with every undefined
+resample counted below all values (-inf), the upper bound with every one counted above
+(+inf). The interval is thus never narrower than any filling-in of the undefined values
+would give; it equals ``scipy.stats.bootstrap``'s when every resample is defined, and there
+is none (NaN) once more than 2.5 % of the resamples are undefined. The share of defined
+resamples stands beside every curve interval (``boot_defined``). The headline reduction
+avoids most of this by construction: its statistic is the whole headline procedure, so on
+each resample the level is chosen again (the highest normalised performance both resampled
+mean curves reach, capped at 0.95) and the reduction taken there; it is defined wherever
+both resampled curves rise above the D0 policy, and its interval covers the variation of the
+level as well as of the labels. A quantity whose full-sample value is undefined gets no
+interval.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import warnings
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from shiv.experiments.registry import PAPER_THRESHOLDS
+from shiv.seeding import derive_rng
 
 RUN_KEYS = ["method", "seed"]
 #: Bootstrap resamples of every interval in the reproduction.
 N_BOOT = 1000
+#: The reproduction's seed: every bootstrap's generator is derived from it (:func:`bootstrap_rng`).
+BOOTSTRAP_SEED = 0
 #: The headline level is the highest normalised performance both mean curves reach, at most this.
 LEVEL_CAP = 0.95
 #: Thresholds of the reduction-against-threshold curve.
@@ -97,8 +124,9 @@ def with_performance(frame: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def _se(values: pd.Series) -> float:
-    return float(values.std(ddof=1) / np.sqrt(len(values))) if len(values) > 1 else 0.0
+def standard_error(values: pd.Series) -> float:
+    """Standard error of the mean (pandas' ``sem``, ddof=1); 0 for fewer than two values."""
+    return float(values.sem()) if len(values) > 1 else 0.0
 
 
 def learning_curves(frame: pd.DataFrame, group: str = "method") -> pd.DataFrame:
@@ -112,19 +140,19 @@ def learning_curves(frame: pd.DataFrame, group: str = "method") -> pd.DataFrame:
                 "iteration": int(iteration),
                 "n_runs": len(cell),
                 "states_labeled_mean": cell["states_labeled"].mean(),
-                "states_labeled_se": _se(cell["states_labeled"]),
+                "states_labeled_se": standard_error(cell["states_labeled"]),
                 **(
                     {
                         "supervisor_seconds_mean": cell["time_labelling_cum_s"].mean(),
-                        "supervisor_seconds_se": _se(cell["time_labelling_cum_s"]),
+                        "supervisor_seconds_se": standard_error(cell["time_labelling_cum_s"]),
                     }
                     if "time_labelling_cum_s" in cell
                     else {}
                 ),
                 "cost_mean": cell["cost"].mean(),
-                "cost_se": _se(cell["cost"]),
+                "cost_se": standard_error(cell["cost"]),
                 "performance_mean": cell["performance"].mean(),
-                "performance_se": _se(cell["performance"]),
+                "performance_se": standard_error(cell["performance"]),
                 "supervisor_cost_mean": cell["supervisor_cost"].mean(),
             }
         )
@@ -173,73 +201,88 @@ def _seed_grid(data: pd.DataFrame, column: str, seeds: np.ndarray) -> np.ndarray
     return grid.reindex(seeds).to_numpy(float)
 
 
-def bootstrap_reduction(
-    frame: pd.DataFrame,
-    threshold: float,
-    n_boot: int = 500,
-    seed: int = 0,
-    treatment: str = "shiv",
-    baseline: str = "dagger",
-) -> tuple[float, float]:
-    """95 % percentile interval of the query reduction, resampling seeds (paired methods).
+def bootstrap_rng(quantity: str) -> np.random.Generator:
+    """The generator of ``quantity``'s interval (its ``summary.csv`` name, or a name of the
+    same kind): a stream of :data:`BOOTSTRAP_SEED` of its own (:func:`shiv.seeding.derive_rng`),
+    so no interval depends on which others were drawn before it."""
+    return derive_rng(BOOTSTRAP_SEED, f"bootstrap:{quantity}")
 
-    Each draw resamples the seeds with replacement and recomputes C_base, C_sup and both
-    methods' mean curves on the drawn seeds, as :func:`learning_curves` would on the resampled
-    frame; it works on (seed, iteration) arrays because the mean normalised performance is
-    linear in the mean cost, which makes a draw a few array means.
+
+def seed_bootstrap(
+    statistic: Callable[[np.ndarray], np.ndarray | float],
+    n_seeds: int,
+    rng: np.random.Generator,
+    n_boot: int = N_BOOT,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """95 % percentile intervals of ``statistic(picked)`` over resamples of the seeds.
+
+    ``statistic`` maps the indices of the drawn seeds (``n_seeds`` of them, with repetition)
+    to a value or a vector of values, NaN where undefined; ``scipy.stats.bootstrap`` draws
+    the resamples from ``rng``. Returns (low, high, share of resamples on which each value is
+    defined), each of the statistic's shape as a 1-D array. An undefined resample counts
+    below every value for the lower bound and above every value for the upper bound (see the
+    module docstring); fewer than two seeds give no interval.
     """
-    rng = np.random.default_rng(seed)
-    columns = ["method", "seed", "iteration", "states_labeled", "cost", "supervisor_cost"]
-    data = pad_runs(frame[columns])
-    seeds = np.unique(data["seed"].to_numpy())
-    base = data[data["iteration"] == 0].groupby("seed")["cost"].mean().reindex(seeds)
-    sup = data.groupby("seed")["supervisor_cost"].first().reindex(seeds).to_numpy(float)
-    base = base.to_numpy(float)
-    grids = {
-        m: (
-            _seed_grid(data[data["method"] == m], "states_labeled", seeds),
-            _seed_grid(data[data["method"] == m], "cost", seeds),
+    size = np.atleast_1d(np.asarray(statistic(np.arange(n_seeds)), float)).size
+    if n_seeds < 2:
+        return np.full(size, np.nan), np.full(size, np.nan), np.full(size, np.nan)
+
+    def resampled(picked: np.ndarray) -> np.ndarray:
+        return np.asarray(statistic(picked.astype(int)), float)
+
+    def percentile_interval(result: Any = None) -> Any:
+        """scipy's percentile interval: of fresh resamples, or of ``result``'s distribution."""
+        return stats.bootstrap(
+            (np.arange(n_seeds),),
+            resampled,
+            n_resamples=n_boot if result is None else 0,
+            vectorized=False,
+            confidence_level=0.95,
+            method="percentile",
+            bootstrap_result=result,
+            rng=rng,
         )
-        for m in (treatment, baseline)
-    }
-    draws = []
-    with np.errstate(all="ignore"):
-        for _ in range(n_boot):
-            picked = rng.choice(len(seeds), size=len(seeds), replace=True)
-            c_base, c_sup = np.nanmean(base[picked]), np.nanmean(sup[picked])
-            span = c_base - c_sup
-            reached = {}
-            for method, (labels, cost) in grids.items():
-                mean_labels = np.nanmean(labels[picked], axis=0)
-                mean_cost = np.nanmean(cost[picked], axis=0)
-                perf = (c_base - mean_cost) / span if span > 0 else np.full_like(mean_cost, np.nan)
-                reached[method] = _labels_at(mean_labels, perf, threshold)
-            l_base = reached[baseline]
-            draws.append(1.0 - reached[treatment] / l_base if l_base > 0 else np.nan)
-    draws = np.asarray(draws, float)
-    draws = draws[np.isfinite(draws)]
-    if draws.size == 0:
-        return float("nan"), float("nan")
-    low, high = np.percentile(draws, [2.5, 97.5])
-    return float(low), float(high)
+
+    with warnings.catch_warnings(), np.errstate(invalid="ignore"):
+        # scipy calls a distribution holding NaN "degenerate", and its standard error of one
+        # holding infinities invalid; neither is used here.
+        warnings.simplefilter("ignore", stats.DegenerateDataWarning)
+        result = percentile_interval()
+        distribution = np.reshape(result.bootstrap_distribution, (size, n_boot))
+        undefined = ~np.isfinite(distribution)
+        bounds = []
+        for fill, side in ((-np.inf, "low"), (np.inf, "high")):
+            if undefined.any():
+                filled = np.where(undefined, fill, distribution)
+                shape = np.shape(result.bootstrap_distribution)
+                completed = dataclasses.replace(
+                    result, bootstrap_distribution=filled.reshape(shape)
+                )
+                bound = getattr(percentile_interval(completed).confidence_interval, side)
+            else:
+                bound = getattr(result.confidence_interval, side)
+            bound = np.atleast_1d(np.asarray(bound, float))
+            bounds.append(np.where(np.isfinite(bound), bound, np.nan))
+    return bounds[0], bounds[1], 1.0 - undefined.mean(axis=1)
 
 
 def bootstrap_mean(
-    values: np.ndarray | pd.Series, n_boot: int = 1000, seed: int = 0
+    values: np.ndarray | pd.Series, rng: np.random.Generator, n_boot: int = N_BOOT
 ) -> tuple[float, float]:
-    """95 % percentile interval of the mean of ``values`` (one per seed), resampling seeds.
+    """95 % percentile interval of the mean of ``values`` (one per seed or track), by
+    ``scipy.stats.bootstrap`` with draws from ``rng``.
 
-    NaN values are dropped first; fewer than two values give (NaN, NaN). The generator is
-    seeded, so the interval is the same on every call.
+    NaN values are dropped first (a track without the measure, e.g. no truly risky state);
+    fewer than two values give (NaN, NaN).
     """
     data = np.asarray(values, dtype=float)
     data = data[np.isfinite(data)]
     if data.size < 2:
         return float("nan"), float("nan")
-    rng = np.random.default_rng(seed)
-    means = data[rng.integers(0, data.size, size=(n_boot, data.size))].mean(axis=1)
-    low, high = np.percentile(means, [2.5, 97.5])
-    return float(low), float(high)
+    result = stats.bootstrap(
+        (data,), np.mean, n_resamples=n_boot, confidence_level=0.95, method="percentile", rng=rng
+    )
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
 
 
 # --- seed-resampled measures: headline reduction, reduction curve, random control ----------
@@ -296,11 +339,6 @@ class SeedGrids:
                 out[m] = (labels, perf)
         return out
 
-    def draws(self, n_boot: int = N_BOOT, seed: int = 0) -> np.ndarray:
-        """``n_boot`` resamples of the seed indices (rows), from a seeded generator."""
-        rng = np.random.default_rng(seed)
-        return rng.integers(0, self.n_seeds, size=(n_boot, self.n_seeds))
-
 
 def headline_level(
     curves: dict[str, tuple[np.ndarray, np.ndarray]],
@@ -334,50 +372,42 @@ def _reduction(
     return l_t, l_b, red
 
 
-def _percentile_interval(draws: np.ndarray) -> tuple[float, float, float]:
-    """(low, high, share of finite draws) of a 95 % percentile interval; NaN if < 2 draws."""
-    finite = draws[np.isfinite(draws)]
-    share = finite.size / draws.size if draws.size else 0.0
-    if finite.size < 2:
-        return float("nan"), float("nan"), share
-    low, high = np.percentile(finite, [2.5, 97.5])
-    return float(low), float(high), share
-
-
 def reduction_table(
     frame: pd.DataFrame,
     thresholds: tuple[float, ...] = PAPER_THRESHOLDS,
     treatment: str = "shiv",
     baseline: str = "dagger",
     n_boot: int = N_BOOT,
-    seed: int = 0,
+    rng: np.random.Generator | None = None,
 ) -> pd.DataFrame:
     """The headline reduction first (``kind`` = ``headline``, at :func:`headline_level`),
     then one row per threshold in ``thresholds`` (``kind`` = ``threshold``).
 
     Columns: ``kind, threshold, labels_<treatment>, labels_<baseline>, reduction, ci_low,
-    ci_high, boot_defined`` (the share of bootstrap draws on which both resampled mean curves
-    reach the threshold; the interval is over those draws, and NaN where the full sample's
-    reduction is) and ``n_seeds``. The headline's interval keeps the level fixed at the full
-    sample's.
+    ci_high, boot_defined`` (the share of resamples on which the reduction is defined) and
+    ``n_seeds``. The headline's interval re-chooses the level on every resample; at a
+    threshold, a resample on which a resampled mean curve does not reach it counts against
+    both bounds, and more than 2.5 % of them leave no interval (the module docstring says
+    why). ``rng`` defaults to :func:`bootstrap_rng` of ``"reduction"``.
     """
     grids = SeedGrids(frame, [treatment, baseline])
     full = grids.curves()
     level = headline_level(full, (treatment, baseline))
     levels = [("headline", level)] + [("threshold", float(t)) for t in thresholds]
-    draws = np.full((n_boot, len(levels)), np.nan)
-    for b, picked in enumerate(grids.draws(n_boot, seed)):
+
+    def statistic(picked: np.ndarray) -> np.ndarray:
         curves = grids.curves(picked)
-        for j, (_, t) in enumerate(levels):
-            draws[b, j] = _reduction(curves, t, treatment, baseline)[2]
+        head = headline_level(curves, (treatment, baseline))
+        at = [head] + [t for _, t in levels[1:]]
+        return np.array([_reduction(curves, t, treatment, baseline)[2] for t in at])
+
+    lows, highs, shares = seed_bootstrap(
+        statistic, grids.n_seeds, rng or bootstrap_rng("reduction"), n_boot
+    )
     rows = []
     for j, (kind, t) in enumerate(levels):
         l_t, l_b, red = _reduction(full, t, treatment, baseline)
-        low, high, share = _percentile_interval(draws[:, j]) if np.isfinite(t) else (np.nan,) * 3
-        if not np.isfinite(red):
-            # No point estimate: an interval from the draws that happen to reach the level
-            # would describe a quantity we do not report.
-            low, high = float("nan"), float("nan")
+        low, high = (lows[j], highs[j]) if np.isfinite(red) else (np.nan, np.nan)
         rows.append(
             {
                 "kind": kind,
@@ -385,9 +415,9 @@ def reduction_table(
                 f"labels_{treatment}": l_t,
                 f"labels_{baseline}": l_b,
                 "reduction": red,
-                "ci_low": low,
-                "ci_high": high,
-                "boot_defined": share,
+                "ci_low": float(low),
+                "ci_high": float(high),
+                "boot_defined": float(shares[j]) if np.isfinite(t) else np.nan,
                 "n_seeds": grids.n_seeds,
             }
         )
@@ -400,10 +430,10 @@ def reduction_curve(
     treatment: str = "shiv",
     baseline: str = "dagger",
     n_boot: int = N_BOOT,
-    seed: int = 0,
+    rng: np.random.Generator | None = None,
 ) -> pd.DataFrame:
     """The reduction against the performance threshold, with its bootstrap band."""
-    table = reduction_table(frame, thresholds, treatment, baseline, n_boot, seed)
+    table = reduction_table(frame, thresholds, treatment, baseline, n_boot, rng)
     return table[table["kind"] == "threshold"].drop(columns="kind").reset_index(drop=True)
 
 
@@ -412,7 +442,7 @@ def random_control_difference(
     treatment: str = "shiv",
     control: str = "random",
     n_boot: int = N_BOOT,
-    seed: int = 0,
+    rng: np.random.Generator | None = None,
 ) -> dict[str, float]:
     """SHIV minus its matched random control: normalised performance, paired by seed and
     averaged over the online iterations (1..K), with a bootstrap interval over seeds.
@@ -420,13 +450,17 @@ def random_control_difference(
     The control asks as many states as SHIV at every iteration of the same seed, so both
     curves sit at the same labels and the difference in performance is the whole comparison.
     Positive: SHIV's policies are closer to the supervisor for the same labels. Also returns
-    both methods' mean final labels (equal up to runs that stopped early).
+    both methods' mean final labels (equal up to runs that stopped early) and
+    ``boot_defined``, the share of resamples with C_base - C_sup > 0 (the others count
+    against both bounds; see the module docstring). ``rng`` defaults to
+    :func:`bootstrap_rng` of ``"shiv_minus_random"``.
     """
     nan = float("nan")
     out = {
         "difference": nan,
         "ci_low": nan,
         "ci_high": nan,
+        "boot_defined": nan,
         f"labels_{treatment}": nan,
         f"labels_{control}": nan,
         "n_seeds": 0,
@@ -449,9 +483,10 @@ def random_control_difference(
             return float(np.nanmean(gap[idx]) / span) if span > 0 else nan
 
     out["difference"] = statistic(None)
-    draws = np.array([statistic(p) for p in grids.draws(n_boot, seed)])
-    if grids.n_seeds > 1:
-        out["ci_low"], out["ci_high"], _ = _percentile_interval(draws)
+    (low,), (high,), (share,) = seed_bootstrap(
+        statistic, grids.n_seeds, rng or bootstrap_rng("shiv_minus_random"), n_boot
+    )
+    out["ci_low"], out["ci_high"], out["boot_defined"] = float(low), float(high), float(share)
     for m in (treatment, control):
         out[f"labels_{m}"] = float(np.nanmean(grids.labels[m][:, -1]))
     return out

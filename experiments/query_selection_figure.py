@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 
 from shiv.atomic import save_figure_atomic, write_csv_atomic
 from shiv.experiments.io import load_results
-from shiv.experiments.measures import N_BOOT, bootstrap_mean
+from shiv.experiments.measures import bootstrap_mean, bootstrap_rng, standard_error
 from shiv.experiments.registry import BY_NAME
 
 #: The selectors in the paper's order of bars, with its miss rates (the registry's entry).
@@ -63,9 +63,9 @@ def summarise(frame: pd.DataFrame) -> pd.DataFrame:
                 "selector": name,
                 "n_trials": n,
                 "miss_rate_mean": miss.mean(),
-                "miss_rate_se": miss.std(ddof=1) / np.sqrt(len(miss)) if len(miss) > 1 else 0.0,
+                "miss_rate_se": standard_error(miss),
                 "query_rate_mean": cell["query_rate"].mean(),
-                "query_rate_se": cell["query_rate"].std(ddof=1) / np.sqrt(n) if n > 1 else 0.0,
+                "query_rate_se": standard_error(cell["query_rate"]),
                 "truly_risky_share_mean": (100 * cell["n_truly_risky"] / cell["n_states"]).mean(),
                 "paper_miss_rate": SELECTORS[name].paper_miss_rate if name in SELECTORS else np.nan,
                 "paper_miss_rate_se": (
@@ -75,13 +75,12 @@ def summarise(frame: pd.DataFrame) -> pd.DataFrame:
         )
         advantage = random_advantage(cell).dropna()
         random_miss = (100.0 - cell["query_rate"]).loc[advantage.index]
-        low, high = bootstrap_mean(advantage, n_boot=N_BOOT)
+        # The stream of the summary's row of the same quantity: one interval, two files.
+        low, high = bootstrap_mean(advantage, bootstrap_rng(f"fig6_beats_random_{name}"))
         rows[-1].update(
             {
                 "random_miss_rate_mean": random_miss.mean() if len(random_miss) else np.nan,
-                "random_miss_rate_se": random_miss.std(ddof=1) / np.sqrt(len(random_miss))
-                if len(random_miss) > 1
-                else 0.0,
+                "random_miss_rate_se": standard_error(random_miss),
                 "beats_random_mean": advantage.mean() if len(advantage) else np.nan,
                 "beats_random_ci_low": low,
                 "beats_random_ci_high": high,

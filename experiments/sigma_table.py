@@ -9,7 +9,7 @@ import pandas as pd
 
 from shiv.atomic import write_csv_atomic, write_text_atomic
 from shiv.experiments.io import load_results
-from shiv.experiments.measures import pad_runs, with_performance
+from shiv.experiments.measures import pad_runs, standard_error, with_performance
 from shiv.experiments.registry import BY_NAME
 
 SIGMA = "method.sigma"
@@ -27,16 +27,15 @@ def summarise(frame: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for sigma, cell in final.groupby(SIGMA):
         n = len(cell)
-        se = np.sqrt(n) if n > 1 else np.inf
         ref = paper.get(float(sigma), (np.nan, np.nan))
         rows.append(
             {
                 "sigma": float(sigma),
                 "n_tracks": n,
                 "performance_mean": cell["performance"].mean(),
-                "performance_se": cell["performance"].std(ddof=1) / se if n > 1 else 0.0,
+                "performance_se": standard_error(cell["performance"]),
                 "states_labeled_mean": cell["states_labeled"].mean(),
-                "states_labeled_se": cell["states_labeled"].std(ddof=1) / se if n > 1 else 0.0,
+                "states_labeled_se": standard_error(cell["states_labeled"]),
                 "paper_performance": ref[0],
                 "paper_states_labeled": ref[1],
             }

@@ -20,8 +20,11 @@ units and the paper's values come from the registry
 - ``table1_performance_sigma_<s>`` and ``table1_labels_sigma_<s>``: final normalised
   performance and states labelled for SHIV with bandwidth s, for each s the sweep runs.
 
-Every interval is a 95 % percentile bootstrap over seeds with a fixed generator seed, so the
-file is identical whenever the runs are.
+Every interval is a 95 % percentile interval of ``scipy.stats.bootstrap`` over seeds, each
+from its own generator derived from the reproduction's seed and the quantity's name
+(:func:`shiv.experiments.measures.bootstrap_rng`), so the file is identical whenever the runs
+are; a measure undefined on some resample has no interval (see
+:mod:`shiv.experiments.measures`).
 """
 
 from __future__ import annotations
@@ -34,7 +37,13 @@ import pandas as pd
 
 from shiv.atomic import write_csv_atomic
 from shiv.experiments.io import load_results
-from shiv.experiments.measures import N_BOOT, bootstrap_mean, pad_runs
+from shiv.experiments.measures import (
+    N_BOOT,
+    bootstrap_mean,
+    bootstrap_rng,
+    pad_runs,
+    seed_bootstrap,
+)
 from shiv.experiments.query_selection_figure import random_advantage
 from shiv.experiments.registry import ARTIFACTS, BY_NAME, PAPER_THRESHOLDS, Quantity
 from shiv.experiments.sigma_table import SIGMA, summarise
@@ -114,7 +123,7 @@ def fig6_rows(frame: pd.DataFrame | None) -> list[dict]:
             else:
                 values = cell[measure]
         finite = values.dropna()
-        low, high = bootstrap_mean(finite, n_boot=N_BOOT)
+        low, high = bootstrap_mean(finite, bootstrap_rng(quantity.name))
         rows.append(
             _row(entry.name, quantity, float(finite.mean()) if len(finite) else NAN, low, high)
         )
@@ -122,41 +131,39 @@ def fig6_rows(frame: pd.DataFrame | None) -> list[dict]:
 
 
 def bootstrap_final_performance(
-    frame: pd.DataFrame, n_boot: int = N_BOOT, seed: int = 0
+    frame: pd.DataFrame, rng: np.random.Generator, n_boot: int = N_BOOT
 ) -> dict[float, tuple[float, float]]:
     """95 % interval of each sigma's mean final normalised performance, resampling tracks.
 
-    Each draw resamples the tracks (seeds) and recomputes the normalisation constants C_base
-    and C_sup on the drawn tracks, as :func:`shiv.experiments.measures.with_performance`
-    does on the full set; the mean performance is linear in the mean cost, so a draw is
-    (C_base - mean final cost) / (C_base - C_sup).
+    Each resample draws tracks (seeds) and recomputes the normalisation constants C_base and
+    C_sup on the drawn tracks, as :func:`shiv.experiments.measures.with_performance` does on
+    the full set; the mean performance is linear in the mean cost, so a resample's value is
+    (C_base - mean final cost) / (C_base - C_sup), undefined (and the interval NaN, see
+    :mod:`shiv.experiments.measures`) where C_base - C_sup is not positive.
     """
     data = pad_runs(frame, run_keys=[SIGMA, "seed"])
     last = data["iteration"].max()
-    base = data[data["iteration"] == 0].groupby("seed")["cost"].mean()
-    seeds = base.index.to_numpy()
+    base_by_seed = data[data["iteration"] == 0].groupby("seed")["cost"].mean()
+    seeds = base_by_seed.index.to_numpy()
+    base = base_by_seed.to_numpy(float)
     sup = data.groupby("seed")["supervisor_cost"].first().reindex(seeds).to_numpy(float)
     final = data[data["iteration"] == last].pivot_table(
         index="seed", columns=SIGMA, values="cost", aggfunc="mean"
     )
-    final = final.reindex(seeds)
-    rng = np.random.default_rng(seed)
-    picks = rng.integers(0, len(seeds), size=(n_boot, len(seeds)))
-    c_base = base.to_numpy(float)[picks].mean(axis=1)
-    c_sup = sup[picks].mean(axis=1)
-    span = c_base - c_sup
-    out: dict[float, tuple[float, float]] = {}
-    for j, sigma in enumerate(final.columns):
-        cost = np.nanmean(final.to_numpy(float)[:, j][picks], axis=1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            perf = np.where(span > 0, (c_base - cost) / span, np.nan)
-        perf = perf[np.isfinite(perf)]
-        if perf.size < 2 or len(seeds) < 2:
-            out[float(sigma)] = (NAN, NAN)
-        else:
-            low, high = np.percentile(perf, [2.5, 97.5])
-            out[float(sigma)] = (float(low), float(high))
-    return out
+    costs = final.reindex(seeds).to_numpy(float)
+
+    def statistic(picked: np.ndarray) -> np.ndarray:
+        c_base = base[picked].mean()
+        span = c_base - sup[picked].mean()
+        with np.errstate(all="ignore"):
+            cost = np.nanmean(costs[picked], axis=0)
+            return (c_base - cost) / span if span > 0 else np.full(cost.shape, np.nan)
+
+    lows, highs, _ = seed_bootstrap(statistic, len(seeds), rng, n_boot)
+    return {
+        float(sigma): (float(low), float(high))
+        for sigma, low, high in zip(final.columns, lows, highs, strict=True)
+    }
 
 
 def table1_rows(frame: pd.DataFrame | None) -> list[dict]:
@@ -164,7 +171,11 @@ def table1_rows(frame: pd.DataFrame | None) -> list[dict]:
     entry = BY_NAME["table1_sigma_sensitivity"]
     summary = summarise(frame) if frame is not None else pd.DataFrame(columns=["sigma"])
     by_sigma = summary.set_index("sigma")
-    perf_ci = bootstrap_final_performance(frame) if frame is not None else {}
+    perf_ci = (
+        bootstrap_final_performance(frame, bootstrap_rng("table1_performance"))
+        if frame is not None
+        else {}
+    )
     final_labels = pd.DataFrame()
     if frame is not None:
         padded = pad_runs(frame, run_keys=[SIGMA, "seed"])
@@ -177,7 +188,7 @@ def table1_rows(frame: pd.DataFrame | None) -> list[dict]:
             low, high = perf_ci.get(s, (NAN, NAN))
         elif have:
             labels = final_labels.loc[final_labels[SIGMA].astype(float) == s, "states_labeled"]
-            low, high = bootstrap_mean(labels, n_boot=N_BOOT)
+            low, high = bootstrap_mean(labels, bootstrap_rng(quantity.name))
         else:
             low, high = NAN, NAN
         column = "performance_mean" if measure == "performance" else "states_labeled_mean"

@@ -405,10 +405,11 @@ def test_ablation_table_reuses_the_methods_it_does_not_rerun(synthetic, tmp_path
 
 def test_bootstrap_mean_is_seeded_and_needs_two_values():
     values = np.arange(10.0)
-    assert bootstrap_mean(values) == bootstrap_mean(values)
-    low, high = bootstrap_mean(values)
+    rng = np.random.default_rng
+    assert bootstrap_mean(values, rng(3)) == bootstrap_mean(values, rng(3))
+    low, high = bootstrap_mean(values, rng(3))
     assert low < values.mean() < high
-    assert all(math.isnan(v) for v in bootstrap_mean([1.0, float("nan")]))
+    assert all(math.isnan(v) for v in bootstrap_mean([1.0, float("nan")], rng(3)))
 
 
 # --- the real pipeline --------------------------------------------------------------------
