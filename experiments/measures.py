@@ -61,6 +61,8 @@ RUN_KEYS = ["method", "seed"]
 N_BOOT = 1000
 #: The reproduction's seed: every bootstrap's generator is derived from it (:func:`bootstrap_rng`).
 BOOTSTRAP_SEED = 0
+#: What the report says where an interval is missing: either cause is possible.
+NO_INTERVAL = "no interval: too few seeds, or undefined on more than 2.5 % of resamples"
 #: The headline level is the highest normalised performance both mean curves reach, at most this.
 LEVEL_CAP = 0.95
 #: Thresholds of the reduction-against-threshold curve.
@@ -495,7 +497,7 @@ def random_control_difference(
 def verdict_against(low: float, high: float, better: str, worse: str) -> str:
     """Which side of zero a 95 % interval of (better - worse) lies on, in words."""
     if not (np.isfinite(low) and np.isfinite(high)):
-        return "too few seeds for an interval"
+        return NO_INTERVAL
     if low > 0:
         return f"{better} beats {worse}"
     if high < 0:

@@ -23,6 +23,7 @@ from shiv.experiments.io import load_results
 from shiv.experiments.measures import (
     LEVEL_CAP,
     N_BOOT,
+    NO_INTERVAL,
     normalisation_constants,
     verdict_against,
 )
@@ -90,7 +91,7 @@ def verdict(row: pd.Series) -> str:
         return f"not comparable at {scale} scale"
     if not (_finite(low) and _finite(high)):
         side = "lower" if ours < paper else "higher"
-        return f"{points(ours - paper, unit)} {side} (too few seeds for an interval)"
+        return f"{points(ours - paper, unit)} {side} ({NO_INTERVAL})"
     if low <= paper <= high:
         return "paper within our 95 % interval"
     side = "lower" if ours < paper else "higher"
