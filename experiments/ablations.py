@@ -1,4 +1,4 @@
-"""The ablation registry (issue 9, item 7): every departure from the paper or reading of it,
+"""The ablation registry: every departure from the paper or reading of it,
 in one place, and the table of the headline numbers each gives beside the default's.
 
 An :class:`Ablation` names the paper sweep it modifies (``artifact``), the Hydra overrides it
@@ -12,9 +12,10 @@ At paper scale an ablation may use fewer seeds than its sweep where its cost dem
 are then computed on the same seeds, so each row compares like with like. At quick scale
 every ablation uses the quick seeds.
 
-To add an ablation, append an entry to :data:`ABLATIONS` (the driving-domain choices of
-issue 9 item 3, the view, the field of view, the HOG geometry and D0's extent, go in
-:data:`DRIVING_CHOICES` once the domain exposes them as config keys).
+To add an ablation, append an entry to :data:`ABLATIONS` (the driving-domain choices the
+paper leaves open, the view, the field of view, the HOG geometry and D0's extent, go in
+:data:`DRIVING_CHOICES` once the domain exposes them as config keys; README, "Where each
+default comes from").
 """
 
 from __future__ import annotations
@@ -64,7 +65,7 @@ DRIVING = (
         paper_seeds=20,
     ),
 )
-#: Driving-domain choices left open by the paper (issue 9 item 3: the view, drawing of car
+#: Driving-domain choices left open by the paper (the view, drawing of car
 #: and road, field of view, HOG geometry, D0's extent). Each becomes an Ablation of
 #: fig3_driving with methods=("dagger", "shiv"), since it changes the domain.
 DRIVING_CHOICES: tuple[Ablation, ...] = (
@@ -90,8 +91,8 @@ DRIVING_CHOICES: tuple[Ablation, ...] = (
 STANDARDISATION = tuple(
     Ablation(
         f"{artifact.split('_', 1)[1]}_standardise_frozen",
-        "kernel standardisation fitted on D0 and frozen (ours before issue 9; the authors' "
-        "code refits on the current D)",
+        "kernel standardisation fitted on D0 and frozen (our default until 2026-12-15; the "
+        "authors' code refits on the current D)",
         artifact,
         ("domain.kernel.standardise=frozen",),
     )

@@ -20,7 +20,8 @@ from shiv.experiments.sigma_table import make_sigma_table
 
 def _learning_curve(entry: Artifact, results: Path, out: Path, skip: bool) -> pd.DataFrame:
     # Every learning curve's headline is the reduction at the highest normalised performance
-    # both mean curves reach, capped at 0.95 (issue 9); the paper's thresholds are extra rows.
+    # both mean curves reach, capped at 0.95 (measures.headline_level); the paper's thresholds
+    # are extra rows.
     return make_learning_curve(
         results, out, artifact=entry.name, title=entry.figure_title, skip_unfinished=skip
     )

@@ -1,4 +1,5 @@
-"""The paper's measures, computed from tidy results (SPEC "Measures and the paper's artifacts").
+"""The paper's measures, computed from tidy results (paper Sec. VI; README, "Reproducing the
+paper").
 
 - normalised performance (C_base - C) / (C_base - C_sup): C_base is the mean cost of the
   policies trained on D0 alone (iteration 0), C_sup the supervisor's mean cost, both over the
@@ -7,7 +8,7 @@
 - query reduction at matched performance: 1 - L_SHIV / L_DAgger, where L is the number of
   states labelled when a method's mean curve first reaches a performance threshold
   (linearly interpolated between iterations);
-- headline reduction (SPEC "Fidelity discipline"): the reduction at the highest normalised
+- headline reduction: the reduction at the highest normalised
   performance both mean curves reach, capped at 0.95 (:func:`headline_level`), with the level
   stated beside it; and the reduction as a function of the threshold
   (:func:`reduction_table`), so no single threshold carries the claim;

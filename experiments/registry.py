@@ -92,7 +92,7 @@ class Artifact:
 
     @property
     def random_control(self) -> bool:
-        """Whether the sweep is followed by SHIV's random control (issue 9): the learning
+        """Whether the sweep is followed by SHIV's random control: the learning
         curves, where a matched control asks as many states as SHIV per iteration."""
         return self.kind == "learning_curve"
 

@@ -1,7 +1,7 @@
 # @package _global_
 # Fig. 3: driving on HOG features, 40 tracks x {DAgger, SHIV}, 6 iterations (paper Sec. VI-A.1).
 #   shiv-run -m sweep=fig3_driving hydra/launcher=joblib
-# SHIV's random control (issue 9), matched per iteration to this sweep's SHIV runs on the
+# SHIV's random control, matched per iteration to this sweep's SHIV runs on the
 # same seeds; run it after the sweep, into the same directory (python -m
 # shiv.experiments.reproduce does this for you):
 #   shiv-run -m sweep=fig3_driving method=random hydra.sweeper.params.method=random \

@@ -1,7 +1,7 @@
 # @package _global_
 # Fig. 4: grasping in clutter, 8 trials x {DAgger, SHIV}, until the cost is 0 (paper Sec. VI-A.2).
 #   shiv-run -m sweep=fig4_grasping hydra/launcher=joblib
-# SHIV's random control (issue 9), matched per iteration to this sweep's SHIV runs on the
+# SHIV's random control, matched per iteration to this sweep's SHIV runs on the
 # same seeds; run it after the sweep, into the same directory (python -m
 # shiv.experiments.reproduce does this for you):
 #   shiv-run -m sweep=fig4_grasping method=random hydra.sweeper.params.method=random \

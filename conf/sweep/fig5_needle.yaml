@@ -3,7 +3,7 @@
 #   shiv-run -m sweep=fig5_needle            (add hydra/launcher=joblib to use every core)
 # When the sweep ends, fig5_needle.{csv,png} and fig5_needle_reduction.csv are written to the
 # sweep directory (or re-drawn any time: shiv-aggregate fig5_needle <sweep dir>).
-# SHIV's random control (issue 9), matched per iteration to this sweep's SHIV runs on the
+# SHIV's random control, matched per iteration to this sweep's SHIV runs on the
 # same seeds; run it after the sweep, into the same directory (python -m
 # shiv.experiments.reproduce does this for you):
 #   shiv-run -m sweep=fig5_needle method=random hydra.sweeper.params.method=random \
