@@ -172,9 +172,17 @@ class QBCConfig(MethodConfig):
 
 @dataclass
 class ScaleConfig(ScaleSizes):
-    """``paper`` or ``quick``: where the top-level sizes come from."""
+    """``paper``, ``quick`` or ``long``: where the top-level sizes come from.
+
+    ``d_dtype``: storage precision of the learner's D (``shiv.rounds.LearningRounds``);
+    ``keep_trajectories``: whether every iteration's roll-out is kept until the run ends
+    (False: only the latest). The defaults keep the paper pipeline's values; ``scale=long``
+    sets float32 and False so that D and the roll-outs stay bounded past 10^5 states.
+    """
 
     name: str = MISSING
+    d_dtype: str = "float64"
+    keep_trajectories: bool = True
 
 
 @dataclass

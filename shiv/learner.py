@@ -49,7 +49,7 @@ class IterationResult:
     train_error: float
     query_rate: float
     wall_time_s: float
-    trajectory: Trajectory
+    trajectory: Trajectory | None
     timings: dict[str, float]
     n_queried: int = 0
     flags: dict[str, float] = field(default_factory=dict)
@@ -104,6 +104,13 @@ class OnlineLearner:
     supervisor : object or None
         Labels the flagged states (default: the scripted :class:`~shiv.supervisor.Supervisor`
         of ``env``; ``supervisor=human`` gives a person's).
+    d_dtype : "float64" (default) or "float32"
+        Storage precision of the states of D (:class:`shiv.rounds.LearningRounds`); D is
+        reserved up front for |D0| + iterations x horizon rows, its largest possible size.
+    keep_trajectories : bool, default True
+        Whether every result keeps its roll-out; False keeps only the latest one's (earlier
+        results get ``trajectory=None``): 20 roll-outs of 5,000 driving states would hold
+        1.6 GB of float64 features.
     """
 
     def __init__(
@@ -119,6 +126,8 @@ class OnlineLearner:
         progress: bool = True,
         description: str = "iterations",
         supervisor: Any = None,
+        d_dtype: str = "float64",
+        keep_trajectories: bool = True,
     ) -> None:
         self.env = env
         self.estimator = estimator
@@ -130,11 +139,20 @@ class OnlineLearner:
         self.progress = progress
         self.description = description
         self.supervisor = supervisor
+        self.d_dtype = d_dtype
+        self.keep_trajectories = keep_trajectories
 
     def learn(self, X0: np.ndarray, U0: np.ndarray) -> list[IterationResult]:
         """Learn from the demonstrations (X0, U0); one result per iteration 0..iterations."""
         supervisor = self.supervisor if self.supervisor is not None else Supervisor(self.env)
-        rounds = LearningRounds(self.estimator, self.selector, X0, U0)
+        rounds = LearningRounds(
+            self.estimator,
+            self.selector,
+            X0,
+            U0,
+            dtype=self.d_dtype,
+            capacity=len(X0) + self.iterations * self.horizon,
+        )
         results: list[IterationResult] = []
         bar = tqdm(
             total=self.iterations + 1,
@@ -205,6 +223,8 @@ class OnlineLearner:
                     n_skipped=n_skipped,
                 )
             )
+            if not self.keep_trajectories and len(results) > 1:
+                results[-2].trajectory = None
             bar.set_postfix(cost=f"{trajectory.cost:.3g}", labeled=labeled_before)
             log.info(
                 "%s: iteration %d/%d: cost %.4g, %d states labelled so far, %s",

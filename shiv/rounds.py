@@ -24,6 +24,70 @@ import numpy as np
 from shiv.policies import fit_policy
 from shiv.selectors.base import Selector
 
+#: Storage precisions of D. float64 (the default) holds every state as the learner receives
+#: it; float32 halves D (0.81 GB instead of 1.6 GB at 10^5 x 2,025) and is exact for
+#: environments that observe float32 (the driving domain's HOG), lossy for float64 ones.
+STORAGE_DTYPES = ("float64", "float32")
+#: Growth factor of a full buffer (amortised O(1) copies per appended row).
+_GROWTH = 1.5
+_MIN_HEADROOM = 1024
+
+
+class RowBuffer:
+    """Rows appended in place to a preallocated array: D's storage (paper Sec. V, Step 2).
+
+    ``np.vstack`` at every aggregation copies all of D each round (and briefly holds it
+    twice); here rows are written into spare capacity and the array is reallocated only
+    when full, to ``max(1.5 x capacity, needed + 1,024)`` rows. ``capacity`` reserves rows
+    up front (e.g. the learner's |D0| + iterations x horizon, an upper bound on |D|): the
+    unused part is address space never written, hence not resident. The values held do not
+    depend on the capacity or on how appends are batched; ``view()`` is the filled part,
+    read-only (C-contiguous: a leading-axis slice of a C-contiguous array), and the same
+    object until the next append, as an array attribute would be: scikit-learn takes
+    shortcuts when it is handed one array twice (``euclidean_distances(X, X)`` zeroes the
+    diagonal when ``Y is X``, e.g. a kernel policy predicting its own training set), so a
+    fresh view per access would change results in the last bits.
+    """
+
+    def __init__(self, first: np.ndarray, dtype: Any = None, capacity: int = 0) -> None:
+        first = np.asarray(first, dtype=dtype)
+        self._n = first.shape[0]
+        self._data = np.empty((max(int(capacity), self._n), *first.shape[1:]), dtype=first.dtype)
+        self._data[: self._n] = first
+        self._view: np.ndarray | None = None
+
+    @property
+    def capacity(self) -> int:
+        """Rows the buffer holds before it must reallocate."""
+        return self._data.shape[0]
+
+    @property
+    def dtype(self) -> np.dtype:
+        return self._data.dtype
+
+    def __len__(self) -> int:
+        return self._n
+
+    def view(self) -> np.ndarray:
+        """The rows appended so far (n, ...), a read-only view valid until the next append."""
+        if self._view is None:
+            self._view = self._data[: self._n]
+            self._view.flags.writeable = False
+        return self._view
+
+    def append(self, rows: np.ndarray) -> None:
+        """Append ``rows`` (k, ...) cast to the buffer's dtype."""
+        rows = np.asarray(rows).reshape(-1, *self._data.shape[1:])
+        need = self._n + rows.shape[0]
+        if need > self.capacity:
+            grown = max(int(self.capacity * _GROWTH), need + _MIN_HEADROOM)
+            data = np.empty((grown, *self._data.shape[1:]), dtype=self._data.dtype)
+            data[: self._n] = self._data[: self._n]
+            self._data = data
+        self._data[self._n : need] = rows
+        self._n = need
+        self._view = None
+
 
 def explain(selector: Selector, X: np.ndarray) -> dict[str, np.ndarray]:
     """The selector's flag reasons for ``X`` (``{"risky": is_risky(X)}`` if it has none)."""
@@ -44,6 +108,15 @@ class LearningRounds:
         :class:`shiv.selectors.SHIV`; :class:`shiv.selectors.AskAlways` gives DAgger).
     X0, U0 : arrays
         The demonstrations D0: states (n, d) and the supervisor's controls (n,) or (n, k).
+    dtype : "float64" (default) or "float32"
+        Storage precision of the states of D (:data:`STORAGE_DTYPES`); the controls keep
+        U0's dtype. float64 keeps the paper pipeline's values; float32 halves D for long
+        runs (``scale=long``), exact when the environment observes float32.
+    capacity : int, default 0
+        Rows of D to reserve up front (a hint: D grows past it by reallocating).
+
+    ``X`` and ``U`` are read-only views of :class:`RowBuffer` storage, valid until the
+    next :meth:`aggregate`.
 
     Attributes
     ----------
@@ -52,16 +125,37 @@ class LearningRounds:
     diagnostics_ : dict, what the selector's last fit chose (e.g. SHIV's eps, |D_r|).
     """
 
-    def __init__(self, estimator: Any, selector: Selector, X0: np.ndarray, U0: np.ndarray):
+    def __init__(
+        self,
+        estimator: Any,
+        selector: Selector,
+        X0: np.ndarray,
+        U0: np.ndarray,
+        *,
+        dtype: str = "float64",
+        capacity: int = 0,
+    ):
+        if str(dtype) not in STORAGE_DTYPES:
+            raise ValueError(f"dtype must be one of {STORAGE_DTYPES}, got {dtype!r}")
         self.estimator = estimator
         self.selector = selector
-        self.X = np.asarray(X0, dtype=np.float64)
-        self.U = np.asarray(U0)
-        if self.X.ndim != 2 or len(self.U) != len(self.X):
+        X0, U0 = np.asarray(X0), np.asarray(U0)
+        if X0.ndim != 2 or len(U0) != len(X0):
             raise ValueError(
-                f"D0 must be states (n, d) with one control each; got X {self.X.shape}, "
-                f"U {self.U.shape}"
+                f"D0 must be states (n, d) with one control each; got X {X0.shape}, U {U0.shape}"
             )
+        self._X = RowBuffer(X0, np.dtype(str(dtype)), capacity)
+        self._U = RowBuffer(U0, None, capacity)
+
+    @property
+    def X(self) -> np.ndarray:
+        """The states of D (n, d), read-only, in the storage ``dtype``."""
+        return self._X.view()
+
+    @property
+    def U(self) -> np.ndarray:
+        """The supervisor's controls of D (n,) or (n, k), read-only."""
+        return self._U.view()
 
     def fit_policy(self) -> Any:
         """Step 1 (Eq. 6): fit a fresh clone of the estimator on the current D."""
@@ -90,10 +184,10 @@ class LearningRounds:
 
     def aggregate(self, states: np.ndarray, controls: Any) -> None:
         """Add the labelled ``states`` and the supervisor's ``controls`` to D."""
-        states = np.asarray(states, dtype=np.float64).reshape(-1, self.X.shape[1])
+        states = np.asarray(states).reshape(-1, self.X.shape[1])
         controls = np.asarray(controls).reshape(-1, *self.U.shape[1:])
         if len(states) != len(controls):
             raise ValueError(f"{len(states)} states but {len(controls)} controls")
         if len(states):
-            self.X = np.vstack([self.X, states])
-            self.U = np.concatenate([self.U, controls.astype(self.U.dtype, copy=False)])
+            self._X.append(states)
+            self._U.append(controls)

@@ -236,6 +236,8 @@ def run(
             progress=bool(cfg.progress),
             description=f"{cfg.domain.name}/{cfg.method.name} seed {seed}",
             supervisor=supervisor,
+            d_dtype=str(cfg.scale.d_dtype),
+            keep_trajectories=bool(cfg.scale.keep_trajectories),
         )
         history = learner.learn(X0, U0)
     finally:

@@ -12,3 +12,10 @@ iterations: 20
 horizon: 5000
 demo_episodes: 1
 demo_horizon: 1200
+# D in float32: 0.81 GB instead of 1.6 GB at 101,200 x 2,025, and exact here because the
+# driving environment observes float32 HOG features (paper and quick stay float64 so that
+# their results are value-identical to before; grasping and needle observe float64).
+d_dtype: float32
+# Only the latest roll-out is kept: 21 roll-outs of 5,000 states would hold 1.7 GB of
+# float64 features that nothing reads after their iteration (the run's pictures use the last).
+keep_trajectories: false
