@@ -62,6 +62,8 @@ class KernelConfig:
     large one-class SVMs on Nystroem features; ``auto`` (default) is exact up to
     ``approx_threshold`` rows of D and Nystroem above (logged once when it switches). The
     paper's data sets (<= 5,500 rows) stay exact. See ``shiv.kernels.approx``.
+    ``exact_max_rows``: on the Nystroem path, level sets of at most this many rows are still
+    solved exactly (0: none is, every one-class SVM uses the Nystroem features).
     """
 
     dtype: str = "float64"
@@ -71,6 +73,7 @@ class KernelConfig:
     n_components: int = 500
     approx_seed: int = 0
     approx_threshold: int = 8000
+    exact_max_rows: int = 5000
 
 
 @dataclass
@@ -431,7 +434,12 @@ def validate(cfg: DictConfig) -> None:
         kernel.approx,
         f"one of {APPROX}",
     )
-    for key, low in (("n_components", 1), ("approx_seed", 0), ("approx_threshold", 0)):
+    for key, low in (
+        ("n_components", 1),
+        ("approx_seed", 0),
+        ("approx_threshold", 0),
+        ("exact_max_rows", 0),
+    ):
         _require(kernel[key] >= low, f"domain.kernel.{key}", kernel[key], f"an integer >= {low}")
     method = cfg.method
     for key in ("sigma", "sigma_r"):

@@ -178,3 +178,18 @@ def test_fitting_never_modifies_the_callers_data(data, small_limits):
     SHIV(sigma=8.0, sigma_r=8.0, engine=engine).fit(X, U, _Labels().fit(X, U)).is_risky(Q)
     np.testing.assert_array_equal(X, X_before)
     np.testing.assert_array_equal(Q, Q_before)
+
+
+def test_exact_max_rows_zero_puts_every_level_set_on_the_features(data):
+    X, U, Q = data
+    policy = _Labels().fit(X, U)
+    default = KernelEngine(approx="nystroem", n_components=200)
+    forced = KernelEngine(approx="nystroem", n_components=200, exact_max_rows=0)
+    a = SHIV(sigma=8.0, sigma_r=8.0, engine=default).fit(X, U, policy)
+    b = SHIV(sigma=8.0, sigma_r=8.0, engine=forced).fit(X, U, policy)
+    # 2,000 rows: within EXACT_MAX_ROWS, so the default solves both sets exactly
+    assert (a.g_s_.solver, a.g_r_.solver) == ("exact_subset", "exact_subset")
+    assert (b.g_s_.solver, b.g_r_.solver) == ("dual", "dual")
+    assert np.mean(a.is_risky(Q) == b.is_risky(Q)) >= 0.95
+    with pytest.raises(ValueError, match="exact_max_rows"):
+        KernelEngine(approx="nystroem", exact_max_rows=-1).fit(X)

@@ -153,6 +153,13 @@ class KernelEngine:
         ``feature_weights``, e.g. the driving domain's compact HOG, which stores repeated
         blocks once times sqrt(count)); standardisation then gives the distances of the
         full standardised vector. None: one each.
+    approx, n_components, approx_seed, approx_threshold : the Nystroem path
+        ``"none"`` (exact), ``"nystroem"``, or ``"auto"`` (exact up to ``approx_threshold``
+        rows); its number of landmarks and their seed (:mod:`shiv.kernels.approx`).
+    exact_max_rows : int or None, default None
+        On the Nystroem path, one-class SVMs on at most this many rows are still solved
+        exactly (:func:`shiv.kernels.ocsvm.fit_level_set`; None:
+        :data:`shiv.kernels.approx.EXACT_MAX_ROWS`, 5,000); 0 puts all on the features.
 
     Behaviour
     ---------
@@ -217,12 +224,14 @@ class KernelEngine:
         n_components: int = DEFAULT_N_COMPONENTS,
         approx_seed: int = 0,
         approx_threshold: int = DEFAULT_APPROX_THRESHOLD,
+        exact_max_rows: int | None = None,
     ) -> None:
         self.standardise = standardise
         self.approx = approx
         self.n_components = n_components
         self.approx_seed = approx_seed
         self.approx_threshold = approx_threshold
+        self.exact_max_rows = exact_max_rows
         self._store: NystroemStore | None = None
         self._last_query: tuple[tuple, ApproxQuery] | None = None
         self.dtype = dtype
@@ -508,8 +517,11 @@ class KernelEngine:
             raise ValueError(f"query_cache_rows={cache_rows!r} must be an integer >= 0")
         if not isinstance(self.approx, str) or self.approx not in APPROX_MODES:
             raise ValueError(f"approx={self.approx!r} is not allowed; use one of {APPROX_MODES}")
-        for name, low in (("n_components", 1), ("approx_threshold", 0), ("approx_seed", 0)):
+        names = ["n_components", "approx_threshold", "approx_seed", "exact_max_rows"]
+        for name, low in zip(names, (1, 0, 0, 0), strict=True):
             value = getattr(self, name)
+            if name == "exact_max_rows" and value is None:
+                continue
             if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
                 raise ValueError(f"{name}={value!r} must be an integer >= {low}")
         return dtype

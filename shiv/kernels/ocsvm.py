@@ -85,16 +85,19 @@ def fit_level_set(
     level set is the ball ||z - z_1|| <= sigma * sqrt(-2 ln(1 - 1e-3)) ~ 0.045 sigma around
     the standardised point and nothing is strictly inside.
 
-    On the Nystroem path: at most ``EXACT_MAX_ROWS`` rows are solved exactly on their
-    standardised rows (:func:`shiv.kernels.approx.fit_subset_level_set`); more with
+    On the Nystroem path: at most the engine's ``exact_max_rows`` rows (None:
+    ``EXACT_MAX_ROWS``) are solved exactly on their standardised rows
+    (:func:`shiv.kernels.approx.fit_subset_level_set`); more with
     :func:`shiv.kernels.approx.fit_approx_level_set` on the rows' Nystroem features, seeded
-    with the engine's ``approx_seed``.
+    with the engine's ``approx_seed``. ``exact_max_rows=0`` puts every level set on the
+    Nystroem features (to measure the approximation where exact is feasible).
     """
     rows = np.asarray(rows, dtype=np.intp)
     if rows.ndim != 1 or rows.size == 0:
         raise ValueError(f"rows must be a non-empty 1-D index array, got shape {rows.shape}")
     if engine.approximate_:
-        if rows.size <= EXACT_MAX_ROWS:
+        limit = EXACT_MAX_ROWS if engine.exact_max_rows is None else engine.exact_max_rows
+        if rows.size <= limit:
             return fit_subset_level_set(engine.standardised_rows(rows), rows, sigma, nu)
         return fit_approx_level_set(
             lambda idx: engine.features(sigma, rows[idx]), rows, sigma, nu, seed=engine.approx_seed
