@@ -28,6 +28,10 @@ from sklearn.svm import SVC
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 _DTYPES = {"float64": np.float64, "float32": np.float32}
+#: The most rows a GramCache holds: G is n x n float64 (7.2 GB at 30,000 rows, and as much
+#: again while it grows), so past this the dual is refused rather than left to exhaust memory
+#: (a long driving run's D of 10^5 states would need 80 GB); LinearSVC's memory is linear in n.
+MAX_ROWS = 30_000
 
 
 def _row_digests(X: np.ndarray) -> list[bytes]:
@@ -61,6 +65,9 @@ class GramCache:
     (float32, the default) or 1.20 GB (float64), G 0.24 GB; transiently ~0.5 GB more while
     G grows and while a fit gathers its sub-matrix. Measured after a 5,394-row driving
     sequence: 0.82 GB (float32), 1.41 GB (float64).
+
+    Size: at most :data:`MAX_ROWS` rows; adding more raises ``ValueError`` (use
+    ``policy=linear_svm`` for such data sets, e.g. ``scale=long``).
 
     Cost of a lookup: one SHA-1 of each row of X (~0.12 ms per driving row, i.e. ~0.65 s
     for n = 5,400) plus gathering the (n, n) sub-matrix.
@@ -140,8 +147,15 @@ class GramCache:
 
     def _append(self, rows: np.ndarray) -> None:
         """Hold ``rows`` (m, d) (all unseen) and extend G by their products."""
+        n, m = len(self), rows.shape[0]
+        if n + m > MAX_ROWS:
+            raise ValueError(
+                f"GramLinearSVC would hold {n + m:,} rows: its n x n float64 Gram matrix "
+                f"needs {8 * (n + m) ** 2 / 2**30:.1f} GB (twice that while it grows), and it "
+                f"refuses more than {MAX_ROWS:,} rows; use policy=linear_svm (LinearSVC, "
+                "memory linear in n) for a data set this large"
+            )
         new = np.ascontiguousarray(rows, dtype=_DTYPES[self.dtype])
-        n, m = len(self), new.shape[0]
         gram = np.empty((n + m, n + m))
         gram[:n, :n] = self._gram
         offset = 0

@@ -170,3 +170,15 @@ def test_config_option_builds_the_estimator(compose_cfg):
     cache = GramCache()
     assert "gram_cache" in estimator.get_params()
     assert clone(estimator.set_params(gram_cache=cache)).gram_cache is cache
+
+
+def test_the_gram_cache_refuses_a_data_set_past_its_row_limit(monkeypatch):
+    from shiv import gram_svm
+
+    monkeypatch.setattr(gram_svm, "MAX_ROWS", 50)
+    X, y = blobs(60, 4, 2)
+    cache = GramCache()
+    GramLinearSVC(gram_cache=cache).fit(X[:50], y[:50])
+    with pytest.raises(ValueError, match="policy=linear_svm"):
+        GramLinearSVC(gram_cache=cache).fit(X, y)
+    assert len(cache) == 50  # nothing added by the refused fit
