@@ -8,10 +8,19 @@ noisy linear rule, fits SHIV (sigma = sigma_r = 200, nu = 0.1, nu_r = 1e-3, eps 
 0-1 loss of a LinearSVC fitted on a 2,000-state subsample, so |D_r| ~ 6 % of D) and scores a
 700-state roll-out. Prints time (fit + score) and the child's peak resident memory
 (ru_maxrss: includes D itself and, for a memory map, its resident pages), then the growth
-exponent of time in n fitted per path (log-log least squares).
+exponent of time in n fitted per path (log-log least squares). The child turns NumPy's
+huge-page hint off as ``shiv-run`` does (:func:`shiv.memory.prefer_small_pages`); a child
+that dies is reported with its exit status or signal (SIGKILL: the kernel's OOM killer).
+
+``--real FILE.npz`` (arrays X, U, e.g. the driving states cached by
+``benchmarks/bench_approx_accuracy.py``) uses real states instead: D is the first n rows
+(n up to len(X) - 700), the roll-out the 700 after them, the feature weights and kernel
+parameters the driving domain's.
 
     python benchmarks/bench_scaling.py                         # n = 5k, 20k, 100k, 1M
     python benchmarks/bench_scaling.py --n 5000 20000 --paths exact nystroem
+    python benchmarks/bench_scaling.py --n 5000 10000 20000 \
+        --real /tmp/shiv_approx_states/driving_seed5000_20700.npz
 """
 
 from __future__ import annotations
@@ -19,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import resource
+import signal
 import subprocess
 import sys
 import time
@@ -65,13 +75,30 @@ def make_data(n: int, seed: int, tmp: Path):
     return X, U, weights
 
 
-def child(n: int, path: str, seed: int, tmp: Path, m: int) -> dict:
+def real_data(n: int, real: Path):
+    sys.path.insert(0, str(Path(__file__).parent))
+    from bench_approx_accuracy import config
+
+    from shiv.run import build_env
+
+    data = np.load(real)
+    X, U = data["X"], data["U"]
+    if n + 700 > len(X):
+        raise SystemExit(f"{real} holds {len(X)} states: n <= {len(X) - 700}")
+    X = np.ascontiguousarray(X[: n + 700], dtype=np.float32)
+    weights = build_env(config("driving", 5000)).feature_weights
+    return X, U[: n + 700], weights
+
+
+def child(n: int, path: str, seed: int, tmp: Path, m: int, real: Path | None) -> dict:
     from sklearn.svm import LinearSVC
 
     from shiv.kernels import KernelEngine
+    from shiv.memory import prefer_small_pages
     from shiv.selectors import SHIV
 
-    X, U, weights = make_data(n, seed, tmp)
+    prefer_small_pages()
+    X, U, weights = make_data(n, seed, tmp) if real is None else real_data(n, real)
     D, DU, Q = X[:n], U[:n], np.asarray(X[n:])
     sub = np.random.default_rng(seed + 1).choice(n, min(n, 2000), replace=False)
     policy = LinearSVC(C=0.01, random_state=0).fit(np.asarray(D[np.sort(sub)]), DU[np.sort(sub)])
@@ -104,10 +131,11 @@ def main() -> None:
     parser.add_argument("--m", type=int, default=500, help="Nystroem components")
     parser.add_argument("--seed", type=int, default=5000)
     parser.add_argument("--tmp", type=Path, default=Path("/tmp/shiv_bench_scaling"))
+    parser.add_argument("--real", type=Path, default=None, help="real states (npz: X, U)")
     parser.add_argument("--child", nargs=2, metavar=("N", "PATH"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        out = child(int(args.child[0]), args.child[1], args.seed, args.tmp, args.m)
+        out = child(int(args.child[0]), args.child[1], args.seed, args.tmp, args.m, args.real)
         print("RESULT " + json.dumps(out), flush=True)
         return
     rows = []
@@ -132,11 +160,14 @@ def main() -> None:
                 str(args.tmp),
                 "--m",
                 str(args.m),
+                *(["--real", str(args.real)] if args.real else []),
             ]
             proc = subprocess.run(cmd, capture_output=True, text=True)
             line = [x for x in proc.stdout.splitlines() if x.startswith("RESULT ")]
             if not line:
-                print(f"| {n} | {path} | failed: {proc.stderr[-300:]!r} |", flush=True)
+                code = proc.returncode
+                how = f"signal {signal.Signals(-code).name}" if code < 0 else f"exit {code}"
+                print(f"| {n} | {path} | failed ({how}): {proc.stderr[-300:]!r} |", flush=True)
                 continue
             r = json.loads(line[-1][7:])
             rows.append(r)
