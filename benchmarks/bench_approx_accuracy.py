@@ -18,6 +18,7 @@ labelled; that D0 policy splits D (the comparison holds the split fixed between 
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
 from pathlib import Path
 
@@ -77,7 +78,9 @@ def main() -> None:
     parser.add_argument("--m", type=int, nargs="+", default=[250, 500, 1000, 2000])
     parser.add_argument("--queries", type=int, default=700)
     parser.add_argument("--horizon", type=int, default=2000)
-    parser.add_argument("--cache", type=Path, default=Path("/tmp/shiv_approx_states"))
+    parser.add_argument(
+        "--cache", type=Path, default=Path(tempfile.gettempdir()) / "shiv_approx_states"
+    )
     parser.add_argument("--approx-seeds", type=int, nargs="+", default=[0])
     args = parser.parse_args()
     cfg = config(args.domain, args.seed)

@@ -33,6 +33,10 @@ def _schema_defaults(schema: type) -> dict[str, object]:
     }
 
 
+#: Schema keys whose null default means "derive it in the application" (documented there).
+APP_DERIVED = {(KernelConfig, "approx_seed")}
+
+
 def _schemas_and_classes() -> list[tuple[type, type]]:
     methods = [(schema, get_class(schema._target_)) for schema in METHOD_SCHEMAS.values()]
     return [*methods, (KernelConfig, KernelEngine)]
@@ -46,8 +50,21 @@ def test_every_schema_default_is_the_constructors(schema, cls):
         value = _schema_defaults(schema)[name]
         if isinstance(value, str) and value.startswith("${domain."):
             continue
+        if (schema, name) in APP_DERIVED:
+            assert value is None
+            continue
         assert value == defaults[name], f"{schema.__name__}.{name} drifted from {cls.__name__}"
     assert shared or not defaults, f"{schema.__name__} shares no default with {cls.__name__}"
+
+
+def test_a_null_approx_seed_follows_the_run_seed(compose_cfg):
+    from shiv.app.config import kernel_settings
+
+    seeds = {s: kernel_settings(compose_cfg([f"seed={s}"]))["approx_seed"] for s in (0, 1)}
+    assert seeds[0] != seeds[1]
+    assert kernel_settings(compose_cfg(["seed=1"]))["approx_seed"] == seeds[1]
+    fixed = kernel_settings(compose_cfg(["seed=1", "domain.kernel.approx_seed=7"]))
+    assert fixed["approx_seed"] == 7
 
 
 def test_the_domains_eps_defaults_to_shivs():

@@ -29,7 +29,10 @@ from hydra.utils import get_class
 from omegaconf import MISSING, SI, DictConfig, OmegaConf
 
 from shiv.kernels import KernelEngine
+from shiv.learner import OnlineLearner
 from shiv.params import InvalidParameterError
+from shiv.rounds import STORAGE_DTYPES
+from shiv.seeding import derive_seed
 from shiv.selectors import MMD, SHIV, NoveltyOCSVM, QueryByCommittee, RandomQuery
 
 #: Keys of a method config that are not parameters of its selector's constructor.
@@ -81,6 +84,12 @@ class KernelConfig:
     large one-class SVMs on Nystroem features; ``auto`` (default) is exact up to
     ``approx_threshold`` rows of D and Nystroem above (logged once when it switches). The
     paper's data sets (<= 5,500 rows) stay exact. See ``shiv.kernels.approx``.
+    ``exact_max_rows``: on the Nystroem path, level sets of at most this many rows are still
+    solved exactly (0: none is, every one-class SVM uses the Nystroem features; null: the
+    library's ``shiv.kernels.approx.EXACT_MAX_ROWS``, 5,000).
+    ``approx_seed``: null (default) derives the landmarks' seed from the run's ``seed``
+    (:func:`kernel_settings`), so every stochastic piece follows the run seed; an integer
+    fixes it.
     """
 
     dtype: str = default_of(KernelEngine, "dtype")
@@ -88,8 +97,9 @@ class KernelConfig:
     standardise: str = default_of(KernelEngine, "standardise")
     approx: str = default_of(KernelEngine, "approx")
     n_components: int = default_of(KernelEngine, "n_components")
-    approx_seed: int = default_of(KernelEngine, "approx_seed")
+    approx_seed: int | None = None
     approx_threshold: int = default_of(KernelEngine, "approx_threshold")
+    exact_max_rows: int | None = default_of(KernelEngine, "exact_max_rows")
 
 
 @dataclass
@@ -191,9 +201,17 @@ class QBCConfig(MethodConfig):
 
 @dataclass
 class ScaleConfig(ScaleSizes):
-    """``paper`` or ``quick``: where the top-level sizes come from."""
+    """``paper``, ``quick`` or ``long``: where the top-level sizes come from.
+
+    ``d_dtype``: storage precision of the learner's D (``shiv.rounds.LearningRounds``);
+    ``keep_trajectories``: whether every iteration's roll-out is kept until the run ends
+    (False: only the latest). The defaults keep the paper pipeline's values; ``scale=long``
+    sets float32 and False so that D and the roll-outs stay bounded past 10^5 states.
+    """
 
     name: str = MISSING
+    d_dtype: str = default_of(OnlineLearner, "d_dtype")
+    keep_trajectories: bool = default_of(OnlineLearner, "keep_trajectories")
 
 
 @dataclass
@@ -390,6 +408,15 @@ def selector_kwargs(method: DictConfig) -> dict[str, Any]:
     return params
 
 
+def kernel_settings(cfg: DictConfig) -> dict[str, Any]:
+    """``cfg.domain.kernel`` as :class:`shiv.kernels.KernelEngine` keywords, with a null
+    ``approx_seed`` derived from the run's seed."""
+    settings = dict(OmegaConf.to_container(cfg.domain.kernel, resolve=True))
+    if settings.get("approx_seed") is None:
+        settings["approx_seed"] = derive_seed(int(cfg.seed), "nystroem")
+    return settings
+
+
 def _check_params(build: Callable[[], Any], prefix: str) -> None:
     """Build a library object from config values and let its ``check_params()`` speak.
 
@@ -447,7 +474,13 @@ def validate(cfg: DictConfig) -> None:
             "control of Fig. 6 is computed from each selector's query rate)",
         )
     _require(cfg.seed >= 0, "seed", cfg.seed, "an integer >= 0")
-    _check_params(lambda: KernelEngine(**cfg.domain.kernel), "domain.kernel.")
+    _check_params(lambda: KernelEngine(**kernel_settings(cfg)), "domain.kernel.")
+    _require(
+        cfg.scale.d_dtype in STORAGE_DTYPES,
+        "scale.d_dtype",
+        cfg.scale.d_dtype,
+        f"one of {STORAGE_DTYPES}",
+    )
     method = cfg.method
     if method.name == "random":
         given = [k for k in ("rate", "counts", "match_dir") if method.get(k) is not None]

@@ -18,7 +18,7 @@ import pandas as pd
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from shiv.app.config import METHOD_ONLY_KEYS, ConfigError
+from shiv.app.config import METHOD_ONLY_KEYS, ConfigError, kernel_settings
 from shiv.app.results import RESULTS_FILE, plot_run
 from shiv.app.run_identity import (
     config_fingerprint,
@@ -87,7 +87,7 @@ def build_engine(cfg: DictConfig, env: ShivEnv) -> Any:
     """The run's kernel engine: ``cfg.domain.kernel`` plus the env's feature weights."""
     from shiv.kernels import KernelEngine
 
-    return KernelEngine(**cfg.domain.kernel, feature_weights=env.feature_weights)
+    return KernelEngine(**kernel_settings(cfg), feature_weights=env.feature_weights)
 
 
 def build_selector(cfg: DictConfig, env: ShivEnv) -> Any:
@@ -248,6 +248,8 @@ def run(
             progress=bool(cfg.progress),
             description=f"{cfg.domain.name}/{cfg.method.name} seed {seed}",
             supervisor=supervisor,
+            d_dtype=str(cfg.scale.d_dtype),
+            keep_trajectories=bool(cfg.scale.keep_trajectories),
         )
         history = learner.learn(X0, U0)
     finally:

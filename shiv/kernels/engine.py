@@ -154,6 +154,13 @@ class KernelEngine:
         ``feature_weights``, e.g. the driving domain's compact HOG, which stores repeated
         blocks once times sqrt(count)); standardisation then gives the distances of the
         full standardised vector. None: one each.
+    approx, n_components, approx_seed, approx_threshold : the Nystroem path
+        ``"none"`` (exact), ``"nystroem"``, or ``"auto"`` (exact up to ``approx_threshold``
+        rows); its number of landmarks and their seed (:mod:`shiv.kernels.approx`).
+    exact_max_rows : int or None, default None
+        On the Nystroem path, one-class SVMs on at most this many rows are still solved
+        exactly (:func:`shiv.kernels.ocsvm.fit_level_set`; None:
+        :data:`shiv.kernels.approx.EXACT_MAX_ROWS`, 5,000); 0 puts all on the features.
 
     Behaviour
     ---------
@@ -218,12 +225,14 @@ class KernelEngine:
         n_components: int = DEFAULT_N_COMPONENTS,
         approx_seed: int = 0,
         approx_threshold: int = DEFAULT_APPROX_THRESHOLD,
+        exact_max_rows: int | None = None,
     ) -> None:
         self.standardise = standardise
         self.approx = approx
         self.n_components = n_components
         self.approx_seed = approx_seed
         self.approx_threshold = approx_threshold
+        self.exact_max_rows = exact_max_rows
         self._store: NystroemStore | None = None
         self._last_query: tuple[tuple, ApproxQuery] | None = None
         self.dtype = dtype
@@ -509,6 +518,8 @@ class KernelEngine:
         check_int(self.n_components, "n_components", low=1)
         check_int(self.approx_threshold, "approx_threshold", low=0)
         check_int(self.approx_seed, "approx_seed", low=0)
+        if self.exact_max_rows is not None:
+            check_int(self.exact_max_rows, "exact_max_rows", low=0)
 
     @property
     def _Z(self) -> np.ndarray | None:
