@@ -177,7 +177,7 @@ def test_config_option_builds_the_estimator(compose_cfg):
 
 
 def test_the_gram_cache_refuses_a_data_set_past_its_row_limit(monkeypatch):
-    from shiv import gram_svm
+    from shiv.policies import gram_svm
 
     monkeypatch.setattr(gram_svm, "MAX_ROWS", 50)
     X, y = blobs(60, 4, 2)

@@ -9,8 +9,13 @@ import sys
 
 import pytest
 
-# numpy._core on NumPy 2, numpy.core on 1.26 (the lowest release pyproject.toml declares).
-GET = "(getattr(numpy, '_core', None) or numpy.core).multiarray._get_madvise_hugepage()"
+# numpy._core on NumPy 2, numpy.core on 1.26 (the lowest release pyproject.toml declares),
+# where numpy._core can be an empty shim once scipy or scikit-learn imported it.
+GET = (
+    "next(m for m in (getattr(getattr(numpy, n, None), 'multiarray', None) "
+    "for n in ('_core', 'core')) if hasattr(m, '_get_madvise_hugepage'))"
+    "._get_madvise_hugepage()"
+)
 APP = f"import numpy, shiv.app.memory; shiv.app.memory.prefer_small_pages(); print({GET})"
 LIBRARY = f"import numpy; before = {GET}; import shiv, shiv.app.run; print(before == {GET})"
 

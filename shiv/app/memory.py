@@ -22,10 +22,19 @@ import numpy as np
 ENV_VAR = "NUMPY_MADVISE_HUGEPAGE"
 
 
+def _multiarray():
+    """NumPy's private multiarray module: ``numpy._core`` on NumPy 2, ``numpy.core`` on 1.26
+    (where ``numpy._core`` can exist as an empty shim once a library imported it)."""
+    for name in ("_core", "core"):
+        multiarray = getattr(getattr(np, name, None), "multiarray", None)
+        if hasattr(multiarray, "_set_madvise_hugepage"):
+            return multiarray
+    return None
+
+
 def prefer_small_pages() -> bool:
     """Turn NumPy's huge-page hint off unless ``NUMPY_MADVISE_HUGEPAGE`` is set; True if off."""
-    core = getattr(np, "_core", None) or getattr(np, "core", None)  # NumPy 2 / NumPy 1.26
-    multiarray = getattr(core, "multiarray", None)
+    multiarray = _multiarray()
     getter = getattr(multiarray, "_get_madvise_hugepage", None)
     setter = getattr(multiarray, "_set_madvise_hugepage", None)
     if getter is None or setter is None:
