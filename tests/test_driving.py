@@ -149,6 +149,18 @@ def test_same_seeds_same_observations_and_cost() -> None:
     assert runs[0][1] == runs[1][1] and runs[0][2] == runs[1][2]
 
 
+def test_episodes_repeat_bit_for_bit_across_environments() -> None:
+    """The same episode on two live environments, alternately, gives the same features every
+    time (OpenCV 4.8 and 4.9 failed this by one float32 ulp: hence the >= 4.10 pin)."""
+    envs = [DrivingEnv(trial_seed=5), DrivingEnv(trial_seed=5)]
+    first = np.array(drive(envs[0], envs[0].expert_action, 30, seed=11)[0])
+    for i in range(6):
+        env = envs[i % 2]
+        np.testing.assert_array_equal(
+            np.array(drive(env, env.expert_action, 30, seed=11)[0]), first
+        )
+
+
 @pytest.mark.parametrize("noise, factor", [(0.0, 2), (3.0, 5)])
 def test_supervisor_beats_constant_action(noise: float, factor: int) -> None:
     """Noiseless (the default), driving straight crashes at every corner; with heading
