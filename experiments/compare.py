@@ -47,12 +47,15 @@ def compared_files(root: Path) -> set[Path]:
     }
 
 
-def same_values(a: Path, b: Path) -> bool:
-    """Two CSVs with the same columns and equal values outside the circumstance columns."""
+def same_values(a: Path, b: Path, ignored: tuple[str, ...] = ()) -> bool:
+    """Two CSVs with the same columns and equal values outside the circumstance columns and
+    the ``ignored`` ones (which may also exist on one side only, e.g. a new parameter)."""
     try:
         fa, fb = pd.read_csv(a), pd.read_csv(b)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
         return False
+    fa = fa.drop(columns=[c for c in ignored if c in fa.columns])
+    fb = fb.drop(columns=[c for c in ignored if c in fb.columns])
     if list(fa.columns) != list(fb.columns):
         return False
     kept = [c for c in fa.columns if not is_circumstance(c)]
@@ -74,8 +77,9 @@ class Comparison:
         return not (self.different or self.only_a or self.only_b)
 
 
-def compare(a: str | Path, b: str | Path) -> Comparison:
-    """Compare the result files below ``a`` and ``b`` (see the module docstring)."""
+def compare(a: str | Path, b: str | Path, ignored: tuple[str, ...] = ()) -> Comparison:
+    """Compare the result files below ``a`` and ``b`` (see the module docstring); CSV columns
+    named in ``ignored`` are set aside too."""
     a, b = Path(a), Path(b)
     for root in (a, b):
         if not root.is_dir():
@@ -85,7 +89,7 @@ def compare(a: str | Path, b: str | Path) -> Comparison:
     for rel in sorted(files_a & files_b):
         if (a / rel).read_bytes() == (b / rel).read_bytes():
             out.identical.append(rel)
-        elif rel.suffix == ".csv" and same_values(a / rel, b / rel):
+        elif rel.suffix == ".csv" and same_values(a / rel, b / rel, ignored):
             out.same_but_times.append(rel)
         else:
             out.different.append(rel)
@@ -99,9 +103,16 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("a", type=Path)
     parser.add_argument("b", type=Path)
+    parser.add_argument(
+        "--ignore-column",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="also set aside this CSV column (repeatable), e.g. a parameter one side lacks",
+    )
     args = parser.parse_args(argv)
     try:
-        result = compare(args.a, args.b)
+        result = compare(args.a, args.b, tuple(args.ignore_column))
     except FileNotFoundError as err:
         print(f"compare: {err}", file=sys.stderr)
         return 2

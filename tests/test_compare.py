@@ -45,3 +45,13 @@ def test_a_changed_value_or_a_missing_file_disagrees(tmp_path, capsys):
 def test_a_missing_directory_is_one_line(tmp_path, capsys):
     assert main([str(tmp_path / "nope"), str(tmp_path)]) == 2
     assert "is not a directory" in capsys.readouterr().err
+
+
+def test_an_ignored_column_may_exist_on_one_side_only(tmp_path):
+    write_run(tmp_path / "a", cost=[3.0, 1.0], seconds=[0.5, 0.7])
+    write_run(tmp_path / "b", cost=[3.0, 1.0], seconds=[0.5, 0.7])
+    csv = tmp_path / "b" / "sweeps" / "seed0" / "results.csv"
+    pd.read_csv(csv).assign(new_parameter=5).to_csv(csv, index=False)
+    assert not compare(tmp_path / "a", tmp_path / "b").agree
+    assert compare(tmp_path / "a", tmp_path / "b", ("new_parameter",)).agree
+    assert main([str(tmp_path / "a"), str(tmp_path / "b"), "--ignore-column", "new_parameter"]) == 0
