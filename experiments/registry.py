@@ -73,8 +73,6 @@ class Artifact:
     kind: Kind
     #: The REPORT section's heading.
     title: str
-    #: The file the REPORT section shows: a PNG, or Table I's Markdown.
-    figure: str
     #: A fact about where our setup differs from the authors'; ``{placeholders}`` are filled
     #: from the runs' results (:func:`shiv.experiments.report.run_facts`).
     setup: str
@@ -89,6 +87,11 @@ class Artifact:
     selectors: Mapping[str, Selector] = field(default_factory=dict)
     #: Table I: sigma -> (final normalised performance, states labelled) as the paper gives.
     paper_table: Mapping[float, tuple[float, float]] = field(default_factory=dict)
+
+    @property
+    def figure(self) -> str:
+        """The file the REPORT section shows: ``<name>.png``, or Table I's ``<name>.md``."""
+        return f"{self.name}.md" if self.kind == "sigma_table" else f"{self.name}.png"
 
     @property
     def random_control(self) -> bool:
@@ -157,7 +160,6 @@ ARTIFACTS: tuple[Artifact, ...] = (
         name="fig3_driving",
         kind="learning_curve",
         title="Fig. 3: driving (DAgger vs SHIV)",
-        figure="fig3_driving.png",
         figure_title="Fig. 3: driving (HOG features)",
         domain="driving",
         paper_reduction=0.71,
@@ -171,7 +173,6 @@ ARTIFACTS: tuple[Artifact, ...] = (
         name="fig4_grasping",
         kind="learning_curve",
         title="Fig. 4: grasping in clutter (DAgger vs SHIV)",
-        figure="fig4_grasping.png",
         figure_title="Fig. 4: grasping in clutter",
         domain="grasping",
         paper_reduction=0.64,
@@ -184,7 +185,6 @@ ARTIFACTS: tuple[Artifact, ...] = (
         name="fig5_needle",
         kind="learning_curve",
         title="Fig. 5: needle insertion (DAgger vs SHIV)",
-        figure="fig5_needle.png",
         figure_title="Fig. 5: needle insertion",
         domain="needle",
         paper_reduction=0.67,
@@ -198,7 +198,6 @@ ARTIFACTS: tuple[Artifact, ...] = (
         name="fig6_query_selection",
         kind="query_selection",
         title="Fig. 6: query selection on driving",
-        figure="fig6_query_selection.png",
         selectors={
             "confidence": Selector("Confidence", 59, 2),
             "mmd": Selector("MMD", 45, 4),
@@ -215,7 +214,6 @@ ARTIFACTS: tuple[Artifact, ...] = (
         name="table1_sigma_sensitivity",
         kind="sigma_table",
         title="Table I: SHIV's sensitivity to sigma (driving)",
-        figure="table1_sigma_sensitivity.md",
         paper_table={
             1.0: (1.0, 4122),
             50.0: (1.0, 3864),

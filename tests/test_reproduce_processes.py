@@ -122,37 +122,15 @@ def test_a_failed_reproduction_keeps_the_good_output_it_found(tmp_path, capsys):
     (out / "summary.csv").write_text("artifact,quantity\nfig5_needle,needle_query_reduction\n")
     (out / "REPORT.md").write_text("# a finished reproduction\n")
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    code = main(
-        [
-            "--scale",
-            "quick",
-            "--only",
-            "fig5_needle",
-            "--no-ablations",
-            "--launcher",
-            "nope",
-            "--out",
-            str(out),
-        ]
-    )
+    failing = ["--scale", "quick", "--only", "fig5_needle", "--no-ablations"]
+    failing += ["--launcher", "nope", "--out", str(out)]
+    code = main(failing)
     assert code != 0
     after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
     assert {k: v for k, v in after.items() if not k.startswith(".")} == before
     assert "left as they were" in capsys.readouterr().err
     logs = out / "logs" / "fig5_needle.log"
-    main(
-        [
-            "--scale",
-            "quick",
-            "--only",
-            "fig5_needle",
-            "--no-ablations",
-            "--launcher",
-            "nope",
-            "--out",
-            str(out),
-        ]
-    )
+    main(failing)
     assert logs.read_text().count("=== attempt started") == 2
 
 

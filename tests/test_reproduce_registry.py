@@ -25,9 +25,7 @@ def test_the_registry_drives_the_plan(tmp_path, monkeypatch):
     assert [p.name for p in plans] == expected
     # An artifact added to the registry is planned, in the registry's order, with no other
     # list to update.
-    extra = registry.Artifact(
-        name="fig5_needle_again", kind="learning_curve", title="t", figure="f", setup="s"
-    )
+    extra = registry.Artifact(name="fig5_needle_again", kind="learning_curve", title="t", setup="s")
     monkeypatch.setitem(registry.BY_NAME, extra.name, extra)
     monkeypatch.setattr(registry, "compose_sweep", lambda name: compose_sweep("fig5_needle"))
     monkeypatch.setattr("shiv.experiments.reproduce.compose_sweep", registry.compose_sweep)
