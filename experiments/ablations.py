@@ -7,6 +7,14 @@ adds, and the methods it re-runs; the other methods' runs are reused from the ma
 standardisation leaves DAgger's runs as they are). The reproduction runs each ablation into
 ``<out>/sweeps/<scale>/ablations/<name>``, never into a main sweep's directory.
 
+Every ablation of a learning-curve artifact also has its own random control: ``method=random``
+matched per iteration to the ablation's SHIV runs of the same seed, under the ablation's
+overrides that are not SHIV's (:attr:`Ablation.control_overrides`: a domain-changing
+ablation changes the roll-outs the control draws from), run into the ablation's directory.
+The table gives, per row, SHIV minus its random control (normalised performance, paired by
+seed, averaged over the online iterations) and whether the selection beats random. Table I's
+ablation has none (:data:`NO_CONTROL`).
+
 At paper scale an ablation may use fewer seeds than its sweep where its cost demands
 (``paper_seeds``: the first seeds of the sweep's range); the default's numbers in the table
 are then computed on the same seeds, so each row compares like with like. At quick scale
@@ -30,8 +38,14 @@ from shiv.atomic import write_csv_atomic
 from shiv.experiments.artifacts import kind_of
 from shiv.experiments.io import load_results
 from shiv.experiments.learning_curve import describe
+from shiv.experiments.measures import (
+    N_BOOT,
+    bootstrap_rng,
+    random_control_difference,
+    verdict_against,
+)
 from shiv.experiments.registry import LEARNING_CURVES
-from shiv.experiments.wording import num
+from shiv.experiments.wording import fmt, num
 from shiv.params import is_finite_number
 
 
@@ -53,6 +67,23 @@ class Ablation:
     @property
     def directory(self) -> str:
         return f"ablations/{self.name}"
+
+    @property
+    def has_random_control(self) -> bool:
+        """Whether the ablation's sweep is followed by its own matched random control (every
+        ablation of a learning-curve artifact)."""
+        return kind_of(self.artifact).random_control
+
+    @property
+    def control_overrides(self) -> tuple[str, ...]:
+        """The overrides its random control runs under: all but SHIV's own (``method.*``),
+        which the random selector does not take."""
+        return tuple(o for o in self.overrides if not _override_key(o).startswith("method."))
+
+
+def _override_key(override: str) -> str:
+    """The key an override sets, without Hydra's ``+``, ``++`` or ``~`` prefix."""
+    return override.split("=", 1)[0].lstrip("+~")
 
 
 DRIVING = (
@@ -167,7 +198,19 @@ COLUMNS = [
     "labels_dagger",
     "d_r_fraction",
     "labels_per_sigma",
+    "shiv_minus_random",
+    "random_ci_low",
+    "random_ci_high",
+    "random_n_seeds",
+    "random_verdict",
 ]
+#: The random columns' verdict where a row's control did not run (or its runs failed).
+NOT_RUN = "not run"
+#: Why an ablation of an artifact without a random control (Table I's) has none.
+NO_CONTROL = (
+    "none: the row compares SHIV's labels per sigma, not its performance at equal labels, "
+    "and Table I's own sweep has no random control either"
+)
 
 
 def _load(directory: Path | None) -> pd.DataFrame | None:
@@ -184,21 +227,66 @@ def ablation_frames(
 ) -> tuple[pd.DataFrame | None, pd.DataFrame | None]:
     """(default, ablation) runs on the ablation's seeds, or None where runs are missing.
 
-    The ablation's frame holds its own runs of ``ablation.methods`` and the main sweep's runs
-    of every other method (the random control excepted: it belongs to the main comparison).
+    The default's frame holds the main sweep's runs on those seeds, its random control
+    included. The ablation's frame holds its own runs of ``ablation.methods`` and of its own
+    random control, and the main sweep's runs of every other method (never the main random
+    control: that one is matched to the default's SHIV, not the ablation's).
     """
     main = _load(main_dir)
     own = _load(ablation_dir)
     if main is None or own is None:
         return None, None
-    if "method" in main:
-        main = main[main["method"] != "random"]
-    seeds = sorted(own["seed"].unique())
+    own_runs = own[own["method"] != "random"] if "method" in own else own
+    seeds = sorted(own_runs["seed"].unique())
     default = main[main["seed"].isin(seeds)]
     if ablation.artifact in LEARNING_CURVES:
-        reused = default[~default["method"].isin(ablation.methods)]
-        own = pd.concat([own[own["method"].isin(ablation.methods)], reused], ignore_index=True)
+        rerun = (*ablation.methods, "random")
+        reused = default[~default["method"].isin(rerun)]
+        own = pd.concat([own[own["method"].isin(rerun)], reused], ignore_index=True)
     return default.reset_index(drop=True), own.reset_index(drop=True)
+
+
+def random_numbers(
+    frame: pd.DataFrame, ablation: Ablation, variant: str, n_boot: int = N_BOOT
+) -> dict[str, object]:
+    """A row's SHIV minus its matched random control (normalised performance, paired by seed,
+    mean over the online iterations, bootstrap interval over seeds) and its verdict.
+
+    The default's interval draws from the main artifact's generator (the same quantity on
+    the ablation's seeds, so with every seed it is the main artifact's interval); the
+    ablation's from a generator of its own.
+    """
+    nan = float("nan")
+    out: dict[str, object] = {
+        "shiv_minus_random": nan,
+        "random_ci_low": nan,
+        "random_ci_high": nan,
+        "random_n_seeds": 0,
+        "random_verdict": NOT_RUN,
+    }
+    if not ablation.has_random_control:
+        out["random_verdict"] = NO_CONTROL
+        return out
+    if "method" not in frame or "random" not in set(frame["method"]):
+        return out
+    name = (
+        f"{ablation.artifact}_random"
+        if variant == "default"
+        else f"ablation_{ablation.name}_shiv_minus_random"
+    )
+    r = random_control_difference(frame, n_boot=n_boot, rng=bootstrap_rng(name))
+    out.update(
+        {
+            "shiv_minus_random": r["difference"],
+            "random_ci_low": r["ci_low"],
+            "random_ci_high": r["ci_high"],
+            "random_n_seeds": r["n_seeds"],
+            "random_verdict": verdict_against(r["ci_low"], r["ci_high"], "SHIV", "random")
+            if r["n_seeds"]
+            else NOT_RUN,
+        }
+    )
+    return out
 
 
 def headline_numbers(frame: pd.DataFrame, artifact: str) -> dict[str, object]:
@@ -221,12 +309,14 @@ def ablation_table(
         if default is None or own is None or default.empty:
             continue
         for variant, frame in (("default", default), ("ablation", own)):
+            without_control = frame[frame["method"] != "random"] if "method" in frame else frame
             rows.append(
                 {
                     "ablation": ablation.name,
                     "artifact": ablation.artifact,
                     "variant": variant,
-                    **headline_numbers(frame, ablation.artifact),
+                    **headline_numbers(without_control, ablation.artifact),
+                    **random_numbers(frame, ablation, variant),
                 }
             )
     table = pd.DataFrame(rows, columns=COLUMNS)
@@ -244,8 +334,9 @@ def to_markdown(table: pd.DataFrame) -> str:
         return "No ablation was run (`--no-ablations`, or its sweeps failed)."
     lines = [
         "| ablation | what it changes | overrides | seeds | reduction at level "
-        "(default → ablation) | final normalised performance | SHIV labels |",
-        "|---|---|---|---:|---|---|---|",
+        "(default → ablation) | final normalised performance | SHIV labels "
+        "| SHIV − random (matched) |",
+        "|---|---|---|---:|---|---|---|---|",
     ]
     for name, pair in table.groupby("ablation", sort=False):
         ablation = BY_NAME[name]
@@ -254,17 +345,47 @@ def to_markdown(table: pd.DataFrame) -> str:
         overrides = " ".join(f"`{o}`" for o in ablation.overrides)
         what = f"{ablation.changes} ({ablation.source})" if ablation.source else ablation.changes
         cells = kind_of(ablation.artifact).ablation_cells(d, a)
-        lines.append(f"| {name} | {what} | {overrides} | {int(a['n_seeds'])} | {cells}")
+        lines.append(
+            f"| {name} | {what} | {overrides} | {int(a['n_seeds'])} | {cells} {random_cell(d, a)} |"
+        )
     lines += [
         "",
         "Reduction: 1 - L_SHIV / L_DAgger at the highest normalised performance both mean "
         "curves reach (capped at 0.95), 95 % bootstrap interval over seeds; the default is "
         "computed on the ablation's seeds. Methods an ablation does not re-run are reused from "
-        "the main sweep. No random control is run for the ablation rows: they compare each "
-        "reading with DAgger only, so they do not show that a reading's selection beats "
-        "asking as many states at random (the main figures do test that).",
+        "the main sweep. SHIV − random (matched): SHIV's normalised performance minus that of "
+        "a random control asking as many states as that SHIV at every iteration of the same "
+        "seed, paired by seed and averaged over the online iterations, 95 % bootstrap "
+        "interval over seeds (default → ablation), then whether the ablation's selection "
+        "beats random. The default's control is the main sweep's; the ablation's is run "
+        "under the ablation's overrides except SHIV's own (`method.*`), so a reading that "
+        "changes the domain is compared with random on the same roll-outs.",
     ]
     return "\n".join(lines)
+
+
+def _difference(row: pd.Series) -> str:
+    """One variant's SHIV minus random with its interval, or why there is none."""
+    unit = "normalised performance difference"
+    if not is_finite_number(row.get("shiv_minus_random")):
+        return str(row.get("random_verdict") or NOT_RUN)
+    interval = (
+        f" [{fmt(row['random_ci_low'], unit)}, {fmt(row['random_ci_high'], unit)}]"
+        if is_finite_number(row.get("random_ci_low"))
+        else ""
+    )
+    return f"{fmt(row['shiv_minus_random'], unit)}{interval}"
+
+
+def random_cell(default: pd.Series, ablated: pd.Series) -> str:
+    """The table's "SHIV − random (matched)" cell: default → ablation, and the ablation's
+    verdict; Table I's row says why it has no control."""
+    verdict = str(ablated.get("random_verdict") or NOT_RUN)
+    if verdict == NO_CONTROL:
+        return verdict
+    if not is_finite_number(ablated.get("shiv_minus_random")):
+        return f"{_difference(default)} → not run"
+    return f"{_difference(default)} → {_difference(ablated)}: {verdict}"
 
 
 def eps_sentence(table: pd.DataFrame, artifact: str) -> str:

@@ -10,7 +10,9 @@ random control, the same sweep with ``method=random`` and ``method.match_dir`` p
 the sweep's SHIV runs, so that on every seed it asks as many states as SHIV at every
 iteration (its runs land beside the others, in ``random/seed<N>``); then the ablations of
 :mod:`shiv.experiments.ablations` (``--no-ablations`` skips them), each into its own
-directory ``<out>/sweeps/<scale>/ablations/<name>``.
+directory ``<out>/sweeps/<scale>/ablations/<name>``, an ablation of a learning curve followed
+by its own random control matched to the ablation's SHIV runs (skipped, and said, when the
+ablation's sweep failed).
 
 Resuming: every sweep writes to a fixed directory ``<out>/sweeps/<scale>/<artifact>`` with
 job subdirectories named after the swept values, and a run that finds a ``results.csv`` of
@@ -66,9 +68,12 @@ class SweepPlan:
     n_runs: int
     overrides: list[str] = field(default_factory=list)
     #: The paper sweep it runs or modifies (``name`` is the stage: ``<artifact>``,
-    #: ``<artifact>+random`` or ``ablation:<name>``).
+    #: ``<artifact>+random``, ``ablation:<name>`` or ``ablation:<name>+random``).
     artifact: str = ""
+    #: ``main``, ``random``, ``ablation`` or ``ablation_random``.
     kind: str = "main"
+    #: The ablation an ``ablation`` or ``ablation_random`` stage belongs to.
+    ablation: str = ""
     #: The sweeper's parameters of every job (e.g. ``{"method": "shiv", "seed": "2"}``).
     jobs: list[dict[str, str]] = field(default_factory=list)
 
@@ -166,12 +171,18 @@ def plan_random_control(
     return plan
 
 
+def ablation_seeds(ablation: Ablation, scale: str, seeds: int | None) -> int | None:
+    """How many of the run's seeds an ablation uses: its ``paper_seeds`` at paper scale
+    (unless ``--seeds`` says otherwise), else all (None)."""
+    return ablation.paper_seeds if scale == "paper" and seeds is None else None
+
+
 def plan_ablation(
     ablation: Ablation, scale: str, root: Path, launcher: str, seeds: int | None, extra: list[str]
 ) -> SweepPlan:
     """An ablation's sweep: its artifact's sweep with the ablation's methods and overrides,
     into ``ablations/<name>`` (``ablations/<name>-<n>seeds`` when it runs fewer seeds)."""
-    n_seeds = ablation.paper_seeds if scale == "paper" and seeds is None else None
+    n_seeds = ablation_seeds(ablation, scale, seeds)
     methods = ablation.methods if "method" in compose_sweep(ablation.artifact).params else None
     directory = ablation.directory + (f"-{n_seeds}seeds" if n_seeds else "")
     plan = plan_sweep(
@@ -186,7 +197,33 @@ def plan_ablation(
         directory=directory,
         n_seeds=n_seeds,
     )
-    plan.name, plan.kind = f"ablation:{ablation.name}", "ablation"
+    plan.name, plan.kind, plan.ablation = f"ablation:{ablation.name}", "ablation", ablation.name
+    return plan
+
+
+def plan_ablation_random_control(
+    ablation: Ablation, scale: str, root: Path, launcher: str, seeds: int | None, extra: list[str]
+) -> SweepPlan:
+    """An ablation's random control: the ablation's directory and seeds, ``method=random``
+    matched per iteration to the ablation's SHIV runs of the same seed, under the ablation's
+    overrides other than SHIV's own
+    (:attr:`~shiv.experiments.ablations.Ablation.control_overrides`)."""
+    n_seeds = ablation_seeds(ablation, scale, seeds)
+    sweep_dir = plan_ablation(ablation, scale, root, launcher, seeds, extra).sweep_dir
+    plan = plan_sweep(
+        ablation.artifact,
+        scale,
+        root,
+        launcher,
+        seeds,
+        extra,
+        methods=("random",),
+        more=(*ablation.control_overrides, f"method.match_dir={sweep_dir / 'shiv'}"),
+        directory=ablation.directory + (f"-{n_seeds}seeds" if n_seeds else ""),
+        n_seeds=n_seeds,
+    )
+    plan.name, plan.kind = f"ablation:{ablation.name}+random", "ablation_random"
+    plan.ablation = ablation.name
     return plan
 
 
@@ -207,11 +244,13 @@ def plan_all(
         if kind_of(name).random_control:
             plans.append(plan_random_control(main, scale, root, launcher, seeds, extra))
     if ablations:
-        plans += [
-            plan_ablation(a, scale, root, launcher, seeds, extra)
-            for a in ABLATIONS
-            if a.artifact in names
-        ]
+        for a in ABLATIONS:
+            if a.artifact not in names:
+                continue
+            plan = plan_ablation(a, scale, root, launcher, seeds, extra)
+            plans.append(plan)
+            if a.has_random_control:
+                plans.append(plan_ablation_random_control(a, scale, root, launcher, seeds, extra))
     return plans
 
 
@@ -425,6 +464,10 @@ def _reproduce_locked(
             for plan in plans:
                 if plan.kind == "random" and plan.artifact not in done:
                     bar.write(f"reproduce: {plan.name} skipped: its SHIV runs did not finish")
+                    failed.append(plan.name)
+                    continue
+                if plan.kind == "ablation_random" and plan.ablation not in ablation_dirs:
+                    bar.write(f"reproduce: {plan.name} skipped: the ablation's runs did not finish")
                     failed.append(plan.name)
                     continue
                 bar.set_stage(plan.name)

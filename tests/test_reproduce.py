@@ -25,7 +25,14 @@ import pytest
 
 from shiv.app.query_selection import BUDGETS, budget_column
 from shiv.app.run_identity import MANIFEST_FILE, write_manifest
-from shiv.experiments.ablations import ABLATIONS, BY_NAME, ablation_table, eps_sentence
+from shiv.experiments.ablations import (
+    ABLATIONS,
+    BY_NAME,
+    ablation_table,
+    eps_sentence,
+    write_ablation_table,
+)
+from shiv.experiments.ablations import COLUMNS as COLUMNS_ABLATIONS
 from shiv.experiments.ablations import to_markdown as ablation_markdown
 from shiv.experiments.artifacts import aggregate
 from shiv.experiments.measures import bootstrap_mean
@@ -173,9 +180,38 @@ def test_ablations_run_into_their_own_directories_with_their_overrides(tmp_path)
     assert "hydra.sweeper.params.seed='range(0,10)'" in paper_table1.overrides
     assert paper_table1.sweep_dir.name == "table1_sigma_r_equals_sigma-10seeds"
     only_needle = plan_all(["fig5_needle"], "quick", tmp_path, "joblib", None, [])
-    assert {BY_NAME[p.name.removeprefix("ablation:")].artifact for p in only_needle[2:]} == {
-        "fig5_needle"
-    }
+    assert {BY_NAME[p.ablation].artifact for p in only_needle[2:]} == {"fig5_needle"}
+
+
+def test_each_ablation_of_a_learning_curve_is_followed_by_its_own_random_control(tmp_path):
+    for scale in ("quick", "paper"):
+        plans = plan_all(list(NAMES), scale, tmp_path, "joblib", None, [])
+        names = [p.name for p in plans]
+        for ablation in ABLATIONS:
+            stage = f"ablation:{ablation.name}"
+            if ablation.artifact not in LEARNING_CURVES:
+                assert f"{stage}+random" not in names  # Table I's row says why it has none
+                continue
+            own, control = plans[names.index(stage)], plans[names.index(stage) + 1]
+            assert control.name == f"{stage}+random" and control.kind == "ablation_random"
+            assert control.ablation == ablation.name and control.artifact == ablation.artifact
+            assert control.sweep_dir == own.sweep_dir  # lands in random/seed<N> beside them
+            assert control.n_runs * len(ablation.methods) == own.n_runs
+            assert "method=random" in control.overrides
+            assert f"method.match_dir={own.sweep_dir / 'shiv'}" in control.overrides
+            seeds = [o for o in own.overrides if o.startswith("hydra.sweeper.params.seed=")]
+            assert seeds == [
+                o for o in control.overrides if o.startswith("hydra.sweeper.params.seed=")
+            ]
+            # the domain's overrides go with it, SHIV's own do not
+            for override in ablation.overrides:
+                assert (override in control.overrides) == (not override.startswith("method."))
+    added = [
+        p
+        for p in plan_all(list(NAMES), "paper", tmp_path, "joblib", None, [])
+        if p.kind == "ablation_random"
+    ]
+    assert sum(p.n_runs for p in added) == 242  # the paper-scale cost of the controls
 
 
 def test_bad_arguments_fail_with_a_message(capsys):
@@ -410,23 +446,28 @@ def test_learning_curves_draw_the_random_control_and_the_reduction_curve(synthet
     assert random["difference"] > 0 and random["ci_low"] > 0
 
 
-def ablation_runs(root: Path, seeds: int = 4) -> None:
-    """SHIV re-run under an ablation: fewer labels than the default's SHIV, same costs."""
-    for s in range(seeds):
-        rows = [
-            {
-                "domain": "grasping",
-                "method": "shiv",
-                "seed": s,
-                "iteration": k,
-                "states_labeled": k * 20,
-                "cost": c + 0.1 * s,
-                "supervisor_cost": 1.0 + 0.1 * s,
-                "d_r_fraction": 0.0 if k < 4 else float("nan"),
-            }
-            for k, c in enumerate([10.0, 6.0 - 0.2 * s, 2.0, 1.0, 1.0])
-        ]
-        write_run(root / "shiv" / f"seed{s}", rows)
+def ablation_runs(root: Path, seeds: int = 4, control: str | None = None) -> None:
+    """SHIV re-run under an ablation: fewer labels than the default's SHIV, same costs; with
+    ``control`` its random control too, as many labels and ``better`` (than SHIV), ``equal``
+    or ``worse`` costs."""
+    shift = {"better": -0.5, "equal": 0.0, "worse": 1.5}
+    variants = [("shiv", 0.0)] + ([("random", shift[control])] if control else [])
+    for method, extra in variants:
+        for s in range(seeds):
+            rows = [
+                {
+                    "domain": "grasping",
+                    "method": method,
+                    "seed": s,
+                    "iteration": k,
+                    "states_labeled": k * 20,
+                    "cost": c + 0.1 * s + (extra if k else 0.0),
+                    "supervisor_cost": 1.0 + 0.1 * s,
+                    "d_r_fraction": 0.0 if k < 4 and method == "shiv" else float("nan"),
+                }
+                for k, c in enumerate([10.0, 6.0 - 0.2 * s, 2.0, 1.0, 1.0])
+            ]
+            write_run(root / method / f"seed{s}", rows)
 
 
 def test_ablation_table_reuses_the_methods_it_does_not_rerun(synthetic, tmp_path):
@@ -453,6 +494,67 @@ def test_ablation_table_reuses_the_methods_it_does_not_rerun(synthetic, tmp_path
     assert "SHIV beats random" in text
     assert "One-class SVM beats random" in text
     assert "_reduction_curve.png)" in text
+
+
+def test_every_ablation_row_is_compared_with_its_own_matched_random_control(synthetic, tmp_path):
+    out, sweeps = synthetic
+    dirs = {}
+    for name, control in (
+        ("grasping_eps_code_a", "worse"),
+        ("grasping_eps_quantile_0.9", "better"),
+        ("grasping_carve_out_code_b", None),
+    ):
+        dirs[name] = tmp_path / "ablations" / name
+        ablation_runs(dirs[name], control=control)
+    dirs["table1_sigma_r_equals_sigma"] = tmp_path / "ablations" / "table1"
+    table1_runs(dirs["table1_sigma_r_equals_sigma"])
+    table = ablation_table(sweeps, dirs)
+    assert set(COLUMNS_ABLATIONS) <= set(table.columns)
+    rows = table.set_index(["ablation", "variant"])
+    # the default's control is the main sweep's, on the same seeds: the artifact's numbers
+    main = pd.read_csv(out / "fig4_grasping_random.csv").iloc[0]
+    default = rows.loc[("grasping_eps_code_a", "default")]
+    assert default["shiv_minus_random"] == pytest.approx(main["difference"])
+    assert default["random_ci_low"] == pytest.approx(main["ci_low"])
+    assert default["random_verdict"] == "SHIV beats random"
+    # the ablation's is its own (never the main sweep's, matched to another SHIV)
+    worse = rows.loc[("grasping_eps_code_a", "ablation")]
+    assert worse["shiv_minus_random"] == pytest.approx(1.5 / (10.0 + 0.15 - 1.15))
+    assert worse["random_ci_low"] > 0 and worse["random_verdict"] == "SHIV beats random"
+    better = rows.loc[("grasping_eps_quantile_0.9", "ablation")]
+    assert better["random_ci_high"] < 0 and better["random_verdict"] == "random beats SHIV"
+    missing = rows.loc[("grasping_carve_out_code_b", "ablation")]
+    assert math.isnan(missing["shiv_minus_random"]) and missing["random_verdict"] == "not run"
+    sigma = rows.loc[("table1_sigma_r_equals_sigma", "ablation")]
+    assert sigma["random_verdict"].startswith("none: ")
+    md = ablation_markdown(table)
+    assert "| SHIV − random (matched) |" in md
+    assert "No random control is run" not in md
+    line = next(x for x in md.splitlines() if x.startswith("| grasping_eps_code_a |"))
+    assert line.endswith(": SHIV beats random |") and line.count("|") == md.splitlines()[0].count(
+        "|"
+    )
+    assert "→ not run |" in next(x for x in md.splitlines() if "grasping_carve_out_code_b" in x)
+    assert "| none: " in next(x for x in md.splitlines() if "table1_sigma_r" in x)
+    written = tmp_path / "ablations.csv"
+    write_ablation_table(table, written)
+    again = ablation_markdown(pd.read_csv(written))
+    assert again == md
+
+
+def test_an_ablations_random_control_is_skipped_when_its_runs_failed(tmp_path, monkeypatch, capsys):
+    from shiv.experiments import reproduce as rep
+
+    plans = [
+        p for p in plan_all(["fig5_needle"], "quick", tmp_path, "joblib", None, []) if p.ablation
+    ]
+    plans = plans[:2]
+    assert [p.kind for p in plans] == ["ablation", "ablation_random"]
+    launched = []
+    monkeypatch.setattr(rep, "run_sweep", lambda plan, log, env: launched.append(plan.name) or 1)
+    code = rep._reproduce_locked(plans, tmp_path / "out", tmp_path, "quick", "joblib", 6, False)
+    assert code == 1 and launched == [plans[0].name]
+    assert f"{plans[1].name} skipped: the ablation's runs did not finish" in capsys.readouterr().err
 
 
 def test_bootstrap_mean_is_seeded_and_needs_two_values():
