@@ -15,12 +15,19 @@ random control matched to SHIV's queries per iteration.
 :class:`LearningCurveKind` is the kind's strategy: those files, the ``summary.csv`` rows read
 from them (headline, its level, the paper's thresholds, SHIV against random), the REPORT
 sentences on them and the ablation table's numbers.
+
+The audit's rows (:func:`audit_rows`, from SHIV's runs where a scripted supervisor labelled
+every roll-out state for the record): ``<domain>_audit_risky_rate``, the share of SHIV's
+roll-out states that are truly risky, and ``<domain>_audit_enrichment_<reason>``, SHIV's mean
+precision of one flag reason's flags over that base rate (1: no better than picking states at
+random; ``outside_g_s`` is g_s's novelty, ``inside_g_r`` g_r's carve-out, Eq. 5).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
@@ -42,11 +49,13 @@ from shiv.experiments.measures import (
     reduction_curve,
     reduction_table,
     runs_without_labels,
+    seed_bootstrap,
     verdict_against,
 )
 from shiv.experiments.registry import BY_NAME, NAN, Artifact, Quantity, Unit
 from shiv.experiments.wording import fmt, num, pct, undefined_performance, verdict
 from shiv.params import is_finite_number
+from shiv.selectors.shiv_selector import SHIV
 
 #: The paper's thresholds, reported besides the headline level.
 THRESHOLDS = PAPER_THRESHOLDS
@@ -284,13 +293,16 @@ TASK_QUANTITIES: dict[str, tuple[str, Unit]] = {
 }
 #: The methods a task measure is reported for, in the figure's order.
 TASK_METHODS = ("dagger", "shiv", "random")
+#: SHIV's flag reasons, whose precision the audit records per iteration (``results.csv``'s
+#: ``audit_precision_<reason>``).
+AUDIT_REASONS: tuple[str, ...] = SHIV.flag_reasons
 
 
 def task_rows(entry: Artifact, results: pd.DataFrame | None) -> list[dict]:
     """The trials that need no labels, then each task measure of each method's final policy:
     the mean over seeds (runs that stopped early carried forward, as in the curves) with a
     bootstrap interval over seeds; NaN where the runs do not record it."""
-    quantities = LEARNING_CURVE.quantities(entry)[len(LEARNING_CURVE.headline_quantities(entry)) :]
+    quantities = LEARNING_CURVE.task_quantities(entry)
     rows = []
     padded = pad_runs(measured_costs(results)) if results is not None else None
     for quantity in quantities:
@@ -306,6 +318,68 @@ def task_rows(entry: Artifact, results: pd.DataFrame | None) -> list[dict]:
                 ours = float(final.mean())
                 low, high = bootstrap_mean(final, bootstrap_rng(quantity.name))
         rows.append(quantity.row(entry.name, ours, low, high))
+    return rows
+
+
+def audit_cells(results: pd.DataFrame, reason: str) -> pd.DataFrame:
+    """SHIV's audited iterations where ``reason`` flagged a state: per seed, the sums of the
+    precision of its flags and of the base rate over those iterations (columns
+    ``precision``, ``risky``)."""
+    column = f"audit_precision_{reason}"
+    shiv = results[results["method"] == "shiv"]
+    cells = shiv[shiv[column].notna() & shiv["audit_risky_rate"].notna()]
+    grouped = cells.groupby("seed")
+    return pd.DataFrame(
+        {"precision": grouped[column].sum(), "risky": grouped["audit_risky_rate"].sum()}
+    )
+
+
+def audit_enrichment(
+    results: pd.DataFrame, reason: str, rng: np.random.Generator, n_boot: int = N_BOOT
+) -> tuple[float, float, float]:
+    """(enrichment, ci_low, ci_high) of ``reason``'s flags: SHIV's mean precision of them over
+    the mean base rate of the same roll-outs (the audited iterations where the reason flagged
+    a state), with a bootstrap interval over seeds; NaN where it never flagged or nothing was
+    risky."""
+    cells = audit_cells(results, reason)
+    precision, risky = cells["precision"].to_numpy(float), cells["risky"].to_numpy(float)
+
+    def statistic(picked: np.ndarray) -> float:
+        base = risky[picked].sum()
+        return float(precision[picked].sum() / base) if base > 0 else NAN
+
+    if not len(cells):
+        return NAN, NAN, NAN
+    (low,), (high,), _ = seed_bootstrap(statistic, len(cells), rng, n_boot)
+    return statistic(np.arange(len(cells))), float(low), float(high)
+
+
+def audit_rows(entry: Artifact, results: pd.DataFrame | None) -> list[dict]:
+    """The audit's rows: SHIV's base rate of truly risky roll-out states (mean over seeds of
+    each seed's mean over its audited iterations) and each flag reason's enrichment over it
+    (:func:`audit_enrichment`); NaN where the runs have no audit (``audit=false``, a person
+    labelling, or runs older than the audit)."""
+    rate_q, *enrichment_q = LEARNING_CURVE.audit_quantities(entry)
+    audited = (
+        results is not None and "audit_risky_rate" in results and "method" in results
+    ) and results.loc[results["method"] == "shiv", "audit_risky_rate"].notna().any()
+    if not audited:
+        return [q.row(entry.name, NAN, NAN, NAN) for q in (rate_q, *enrichment_q)]
+    shiv = results[results["method"] == "shiv"]
+    per_seed = shiv.groupby("seed")["audit_risky_rate"].mean().dropna()
+    rows = [
+        rate_q.row(
+            entry.name,
+            float(per_seed.mean()),
+            *bootstrap_mean(per_seed, bootstrap_rng(rate_q.name)),
+        )
+    ]
+    for quantity in enrichment_q:
+        if f"audit_precision_{quantity.of}" not in results:
+            rows.append(quantity.row(entry.name, NAN, NAN, NAN))
+            continue
+        values = audit_enrichment(results, quantity.of, bootstrap_rng(quantity.name))
+        rows.append(quantity.row(entry.name, *values))
     return rows
 
 
@@ -534,6 +608,14 @@ class LearningCurveKind(ArtifactKind):
         )
 
     def quantities(self, entry: Artifact) -> list[Quantity]:
+        return (
+            self.headline_quantities(entry)
+            + self.task_quantities(entry)
+            + self.audit_quantities(entry)
+        )
+
+    def task_quantities(self, entry: Artifact) -> list[Quantity]:
+        """The trials that need no labels, then each task measure of each method."""
         d = entry.prefix
         task = [
             Quantity(
@@ -550,7 +632,18 @@ class LearningCurveKind(ArtifactKind):
             if entry.task_measures
             else []
         )
-        return self.headline_quantities(entry) + no_labels + task
+        return no_labels + task
+
+    def audit_quantities(self, entry: Artifact) -> list[Quantity]:
+        """SHIV's base rate of truly risky states, then each flag reason's enrichment."""
+        d = entry.prefix
+        return [
+            Quantity(f"{d}_audit_risky_rate", "fraction", measure="audit"),
+            *(
+                Quantity(f"{d}_audit_enrichment_{r}", "enrichment", measure="audit", of=r)
+                for r in AUDIT_REASONS
+            ),
+        ]
 
     def headline_quantities(self, entry: Artifact) -> list[Quantity]:
         """The headline, its level, the paper's thresholds and SHIV against random."""
@@ -572,7 +665,11 @@ class LearningCurveKind(ArtifactKind):
     def summary_rows(
         self, entry: Artifact, artifact_dir: Path | None, results: pd.DataFrame | None
     ) -> list[dict[str, object]]:
-        return reduction_rows(entry.name, artifact_dir) + task_rows(entry, results)
+        return (
+            reduction_rows(entry.name, artifact_dir)
+            + task_rows(entry, results)
+            + audit_rows(entry, results)
+        )
 
     def report_text(
         self,

@@ -42,6 +42,7 @@ Unit = Literal[
     "success rate",  # a share of evaluation episodes that succeed (printed in %)
     "objects knocked off",  # a mean count per evaluation episode
     "trials",  # a count of trials (seeds)
+    "enrichment",  # a ratio to a base rate (1: the base rate), printed as 2.1x
 ]
 Kind = Literal["learning_curve", "query_selection", "sigma_table"]
 NAN = float("nan")

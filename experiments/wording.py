@@ -44,6 +44,8 @@ def fmt(value: float, unit: Unit) -> str:
         return f"{value:.1f} %"
     if unit == "states labelled":
         return f"{value:.0f}"
+    if unit == "enrichment":
+        return f"{value:.1f}x"
     return f"{value:.2f}"
 
 

@@ -68,6 +68,8 @@ QUANTITIES = (
                 if d == "grasping"
                 else []
             ),
+            f"{d}_audit_risky_rate",
+            *(f"{d}_audit_enrichment_{r}" for r in ("outside_g_s", "inside_g_r", "both")),
         )
     ]
     + [
@@ -232,6 +234,19 @@ def write_run(directory: Path, rows: list[dict], ended_by: str = "iterations") -
     write_manifest(directory, "synthetic", len(rows), ended_by)
 
 
+def audit_columns(seed: int, k: int) -> dict[str, float]:
+    """SHIV's audit of iteration ``k``: a base rate of 0.1 (0.2 on odd seeds), g_s's flags 3x
+    as often truly risky, g_r's at half the base rate, both's never flagging on seed 0."""
+    risky = 0.2 if seed % 2 else 0.1
+    return {
+        "audit_risky_rate": risky,
+        "audit_recall": 0.5,
+        "audit_precision_outside_g_s": 3 * risky,
+        "audit_precision_inside_g_r": risky / 2,
+        "audit_precision_both": float("nan") if seed == 0 else risky,
+    }
+
+
 def learning_runs(root: Path, domain: str, seeds: int = 4, methods=("dagger", "shiv", "random")):
     """DAgger, SHIV and SHIV's random control (same labels as SHIV, slower to improve)."""
     per_label = {"dagger": 100, "shiv": 35, "random": 35}
@@ -262,6 +277,7 @@ def learning_runs(root: Path, domain: str, seeds: int = 4, methods=("dagger", "s
                         if domain == "grasping"
                         else {}
                     ),
+                    **(audit_columns(s, k) if method == "shiv" and k < len(costs) - 1 else {}),
                 }
                 for k, c in enumerate(costs)
             ]
@@ -367,6 +383,12 @@ def test_summary_has_every_quantity_with_the_paper_value(synthetic):
     assert (measured["ours"] <= measured["ci_high"] + 1e-9).all()
     ours = summary.set_index("quantity")["ours"]
     assert ours["fig6_miss_rate_shiv"] == pytest.approx(14 + 1.5)
+    assert ours["needle_audit_risky_rate"] == pytest.approx(0.15)
+    assert ours["needle_audit_enrichment_outside_g_s"] == pytest.approx(3.0)
+    assert ours["needle_audit_enrichment_inside_g_r"] == pytest.approx(0.5)
+    assert ours["needle_audit_enrichment_both"] == pytest.approx(1.0)
+    units = summary.set_index("quantity")["unit"]
+    assert units["driving_audit_enrichment_outside_g_s"] == "enrichment"
     assert ours["needle_query_reduction"] > 0.5
 
 
