@@ -19,6 +19,7 @@ from shiv.atomic import write_text_atomic
 from shiv.experiments.ablations import eps_sentence
 from shiv.experiments.ablations import to_markdown as ablation_markdown
 from shiv.experiments.artifacts import kind_of
+from shiv.experiments.findings import findings_section
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import MIN_RELATIVE_SPAN, N_BOOT
 from shiv.experiments.registry import ARTIFACTS, BY_NAME
@@ -80,7 +81,9 @@ def write_report(
     ablations: pd.DataFrame | None = None,
     not_rerun: list[str] | None = None,
 ) -> Path:
-    """Write ``REPORT.md`` into ``out_dir`` (atomically) for the artifacts in ``summary``.
+    """Write ``REPORT.md`` into ``out_dir`` (atomically) for the artifacts in ``summary``:
+    the title and how to read it, the Findings (:func:`shiv.experiments.findings.findings_section`),
+    the summary table, each artifact's section, then the ablation table.
 
     ``not_rerun`` names the sweeps that failed in this reproduction: the report says so at
     the top, and their artifacts and summary rows are those of an earlier reproduction.
@@ -122,6 +125,7 @@ def write_report(
             if not_rerun
             else []
         ),
+        findings_section(summary, ablations),
         "## Summary",
         "",
         quantity_table(summary),

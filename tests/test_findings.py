@@ -1,0 +1,181 @@
+"""REPORT.md opens with the Findings, every number read from ``summary.csv`` or
+``ablations.csv``; the equal-budget rows another stage writes are read by name when present
+and reported as "not run" when absent. Synthetic summary frames, no runs: fast."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from shiv.experiments.ablations import COLUMNS as ABLATION_COLUMNS
+from shiv.experiments.findings import EQUAL_BUDGETS, findings_section
+from shiv.experiments.learning_curve import LEARNING_CURVE, audit_rows
+from shiv.experiments.registry import BY_NAME, LEARNING_CURVES, NAN, Quantity
+from shiv.experiments.report import write_report
+from shiv.experiments.summary import COLUMNS
+
+DOMAIN_VALUES = {
+    # quantity suffix -> (ours, ci_low, ci_high)
+    "query_reduction": (0.634, 0.512, 0.705),
+    "headline_level": (0.95, NAN, NAN),
+    "shiv_minus_random": (-0.005, -0.029, 0.013),
+    "audit_risky_rate": (0.09, 0.07, 0.11),
+    "audit_enrichment_outside_g_s": (2.14, 1.81, 2.52),
+    "audit_enrichment_inside_g_r": (0.91, 0.62, 1.2),
+    "audit_enrichment_both": (NAN, NAN, NAN),
+}
+#: needle's equal-budget rows: at 5 % SHIV (code B) beats random, at 15 % none does, and
+#: 40 % has no row at all.
+BUDGET_VALUES = {
+    (5, "novelty"): (0.02, -0.01, 0.05),
+    (5, "shiv"): (0.01, -0.02, 0.04),
+    (5, "shiv_code_b"): (0.117, 0.081, 0.163),
+    (5, "qbc"): (-0.03, -0.06, -0.01),
+    (15, "novelty"): (0.004, -0.02, 0.03),
+    (15, "shiv"): (-0.01, -0.04, 0.02),
+}
+
+
+def summary_frame(budgets: bool = True) -> pd.DataFrame:
+    """Every learning-curve quantity of the three domains, the needle's equal-budget rows
+    (``budgets``) and Fig. 6's mean miss rates over the budgets."""
+    rows = []
+    for name in LEARNING_CURVES:
+        entry = BY_NAME[name]
+        for q in LEARNING_CURVE.quantities(entry):
+            suffix = q.name.removeprefix(f"{entry.prefix}_")
+            rows.append(q.row(name, *DOMAIN_VALUES.get(suffix, (NAN, NAN, NAN))))
+    if budgets:
+        for (b, selector), values in BUDGET_VALUES.items():
+            q = Quantity(
+                f"needle_budget_{b}_{selector}_minus_random", "normalised performance difference"
+            )
+            rows.append(q.row("budget_needle", *values))
+    for selector, values in {
+        "confidence": (40.1, 38.0, 42.2),
+        "shiv": (47.0, 45.0, 49.0),
+        "random": (58.3, NAN, NAN),
+    }.items():
+        rows.append(
+            Quantity(f"fig6_miss_auc_{selector}", "percent").row("fig6_query_selection", *values)
+        )
+    summary = pd.DataFrame(rows)
+    summary["scale"] = "paper"
+    return summary[COLUMNS]
+
+
+def ablation_frame() -> pd.DataFrame:
+    row = dict.fromkeys(ABLATION_COLUMNS, NAN)
+    row |= {"ablation": "needle_carve_out_code_b", "artifact": "fig5_needle", "n_seeds": 10}
+    default = row | {"variant": "default", "shiv_minus_random": 0.03, "random_ci_low": -0.01}
+    default |= {"random_ci_high": 0.07, "random_verdict": "no difference"}
+    ablated = row | {"variant": "ablation", "shiv_minus_random": 0.117}
+    ablated |= {"random_ci_low": 0.081, "random_ci_high": 0.163}
+    ablated |= {"random_verdict": "SHIV beats random"}
+    return pd.DataFrame([default, ablated], columns=ABLATION_COLUMNS)
+
+
+def bullet(text: str, domain: str) -> str:
+    return next(line for line in text.splitlines() if line.startswith(f"- **{domain}**"))
+
+
+def test_the_report_opens_with_the_findings_read_from_summary_csv(tmp_path):
+    summary_frame().to_csv(tmp_path / "summary.csv", index=False)
+    summary = pd.read_csv(tmp_path / "summary.csv")
+    text = write_report(tmp_path, summary, {}, "paper", ablation_frame()).read_text()
+    headings = [line for line in text.splitlines() if line.startswith("#")]
+    assert headings[0].startswith("# ") and headings[1] == "## Findings"
+    assert headings[2] == "## Summary"
+    needle = bullet(text, "Needle")
+    # a number of the text, parsed back, is the summary row's (as the report rounds it)
+    found = re.search(r"SHIV asks ([\d.]+) % \[([\d.]+) %, ([\d.]+) %\] fewer labels", needle)
+    assert found is not None
+    row = summary.set_index("quantity").loc["needle_query_reduction"]
+    for printed, value in zip(found.groups(), row[["ours", "ci_low", "ci_high"]], strict=True):
+        assert float(printed) == pytest.approx(100 * value, abs=0.05)
+    assert "normalised performance 0.95" in needle
+    assert "differs by -0.005 [-0.029, +0.013]" in needle
+    assert "no difference between SHIV and random is measurable" in needle
+    assert "nan" not in text.lower().replace("n/a", "")
+
+
+def test_equal_budgets_name_the_best_selector_and_say_where_none_beats_random():
+    needle = bullet(findings_section(summary_frame(), ablation_frame()), "Needle")
+    at = dict(re.findall(r"at (\d+) %: ([^;]*(?:;[^;]*)?)", needle))
+    assert at["5"].startswith(
+        "best SHIV (authors' code B), +0.117 [+0.081, +0.163], beats random "
+        "(`needle_budget_5_shiv_code_b_minus_random`)"
+    )
+    assert "1 of 4 selectors beat random (SHIV (authors' code B))" in needle
+    assert "at 15 %: best One-class SVM, +0.004 [-0.020, +0.030], no difference" in needle
+    assert "no selector of 2 beats random" in needle
+    assert "at 40 %: not run" in needle
+    # the ablation reading against its own control, from ablations.csv
+    assert "`needle_carve_out_code_b` (authors' code (B)) +0.117 [+0.081, +0.163]: SHIV beats" in (
+        needle
+    )
+
+
+def test_absent_equal_budget_rows_say_not_run_rather_than_fail():
+    text = findings_section(summary_frame(budgets=False))
+    for domain in ("Driving", "Grasping", "Needle"):
+        line = bullet(text, domain)
+        budgets = ", ".join(str(b) for b in EQUAL_BUDGETS)
+        assert f"At equal budgets ({budgets} % of each roll-out): not run" in line
+    # nothing measured at all: every sentence says so, none fails
+    empty = summary_frame(budgets=False)
+    empty[["ours", "ci_low", "ci_high"]] = NAN
+    text = findings_section(empty)
+    assert "No query reduction against DAgger is measurable" in bullet(text, "Needle")
+    assert "The audit: not run" in text and "Fig. 6** (query selection" in text
+    assert "Not run (`fig6_miss_auc_<selector>`)" in text
+
+
+def test_the_audit_says_what_each_flag_reason_was_worth():
+    needle = bullet(findings_section(summary_frame()), "Needle")
+    assert "9.0 % [7.0 %, 11.0 %] of SHIV's roll-out states are truly risky" in needle
+    assert "g_s's flags (outside g_s only) are 2.1x [1.8x, 2.5x] the base rate (above it)" in (
+        needle
+    )
+    assert "g_r's flags (inside g_r only) are 0.9x [0.6x, 1.2x] the base rate (not dist" in needle
+    assert "flags of both (outside g_s and inside g_r): none flagged" in needle
+
+
+def test_fig6_names_the_selector_missing_fewest_against_random():
+    line = bullet(findings_section(summary_frame()), "Fig. 6")
+    assert "Confidence, 40.1 % [38.0 %, 42.2 %]" in line
+    assert "against random's 58.3 %" in line and "Confidence beats random" in line
+
+
+def test_audit_rows_are_the_precision_over_the_base_rate_and_nan_without_an_audit():
+    entry = BY_NAME["fig5_needle"]
+    rows = []
+    for seed in range(4):
+        for k in range(3):
+            risky = 0.1 * (seed + 1)
+            rows.append(
+                {
+                    "method": "shiv",
+                    "seed": seed,
+                    "iteration": k,
+                    "audit_risky_rate": risky if k < 2 else NAN,
+                    "audit_precision_outside_g_s": 2 * risky if k < 2 else NAN,
+                    "audit_precision_inside_g_r": NAN,
+                    "audit_precision_both": risky * (k + 1) if k < 2 else NAN,
+                }
+            )
+    rows.append({"method": "dagger", "seed": 0, "iteration": 0, "audit_risky_rate": 0.9})
+    frame = pd.DataFrame(rows)
+    got = {r["quantity"]: r for r in audit_rows(entry, frame)}
+    assert got["needle_audit_risky_rate"]["ours"] == pytest.approx(0.25)  # SHIV's only
+    gs = got["needle_audit_enrichment_outside_g_s"]
+    assert gs["ours"] == pytest.approx(2.0) and gs["ci_low"] == pytest.approx(2.0)
+    assert got["needle_audit_enrichment_both"]["ours"] == pytest.approx(1.5)
+    assert math.isnan(got["needle_audit_enrichment_inside_g_r"]["ours"])  # never flagged
+    no_audit = audit_rows(entry, frame.drop(columns=[c for c in frame if c.startswith("audit")]))
+    assert all(np.isnan(r["ours"]) for r in no_audit)
+    assert [r["quantity"] for r in no_audit] == list(got)
