@@ -206,6 +206,8 @@ COLUMNS = [
 ]
 #: The random columns' verdict where a row's control did not run (or its runs failed).
 NOT_RUN = "not run"
+#: Their verdict where the control ran but normalised performance is undefined.
+UNDEFINED = "undefined: C_base - C_sup is too small to normalise by"
 #: Why an ablation of an artifact without a random control (Table I's) has none.
 NO_CONTROL = (
     "none: the row compares SHIV's labels per sigma, not its performance at equal labels, "
@@ -281,9 +283,11 @@ def random_numbers(
             "random_ci_low": r["ci_low"],
             "random_ci_high": r["ci_high"],
             "random_n_seeds": r["n_seeds"],
-            "random_verdict": verdict_against(r["ci_low"], r["ci_high"], "SHIV", "random")
-            if r["n_seeds"]
-            else NOT_RUN,
+            "random_verdict": NOT_RUN
+            if not r["n_seeds"]
+            else UNDEFINED
+            if not is_finite_number(r["difference"])
+            else verdict_against(r["ci_low"], r["ci_high"], "SHIV", "random"),
         }
     )
     return out
@@ -384,7 +388,9 @@ def random_cell(default: pd.Series, ablated: pd.Series) -> str:
     if verdict == NO_CONTROL:
         return verdict
     if not is_finite_number(ablated.get("shiv_minus_random")):
-        return f"{_difference(default)} → not run"
+        if _difference(default) == verdict:
+            return f"{verdict} (both)"
+        return f"{_difference(default)} → {verdict}"
     return f"{_difference(default)} → {_difference(ablated)}: {verdict}"
 
 

@@ -70,17 +70,17 @@ def value(row: pd.Series) -> str:
 
 def reduction_sentence(summary: pd.DataFrame, prefix: str) -> str:
     """SHIV's query reduction against DAgger at its headline level."""
-    row, level = (
-        _row(summary, f"{prefix}_query_reduction"),
-        _row(summary, f"{prefix}_headline_level"),
-    )
-    if not _measured(row):
-        at = (
-            f" at normalised performance {fmt(level['ours'], level['unit'])}"
-            if _measured(level)
-            else ""
-        )
-        return f"no query reduction against DAgger is measurable{at} (`{prefix}_query_reduction`)"
+    row = _row(summary, f"{prefix}_query_reduction")
+    level = _row(summary, f"{prefix}_headline_level")
+    if row is None:
+        return f"SHIV against DAgger: not run (`{prefix}_query_reduction`)"
+    if not _measured(row) or not _measured(level):
+        if _measured(level):
+            return (
+                "no query reduction against DAgger is measurable at normalised performance "
+                f"{fmt(level['ours'], level['unit'])} (`{prefix}_query_reduction`)"
+            )
+        return f"SHIV against DAgger: not measured (`{prefix}_query_reduction`)"
     paper = f"; paper: {fmt(row['paper'], row['unit'])}" if is_finite_number(row["paper"]) else ""
     return (
         f"SHIV asks {value(row)} fewer labels than DAgger to reach normalised performance "
@@ -92,7 +92,8 @@ def own_budget_sentence(summary: pd.DataFrame, prefix: str) -> str:
     """SHIV against the random control asking as many states at every iteration."""
     row = _row(summary, f"{prefix}_shiv_minus_random")
     if not _measured(row):
-        return f"against random at SHIV's own budget: not run (`{prefix}_shiv_minus_random`)"
+        done = "not run" if row is None else "not measured"
+        return f"against random at SHIV's own budget: {done} (`{prefix}_shiv_minus_random`)"
     return (
         "against a random selector asking as many states at every iteration, SHIV's normalised "
         f"performance differs by {value(row)} (`{prefix}_shiv_minus_random`): "
@@ -131,9 +132,10 @@ def equal_budget_sentence(summary: pd.DataFrame, prefix: str) -> str:
         return f"at equal budgets ({budgets} % of each roll-out): not run"
     parts = []
     for b in EQUAL_BUDGETS:
-        rows = {s: r for s, r in budget_rows(summary, prefix, b).items() if _measured(r)}
+        present = budget_rows(summary, prefix, b)
+        rows = {s: r for s, r in present.items() if _measured(r)}
         if not rows:
-            parts.append(f"at {b} %: not run")
+            parts.append(f"at {b} %: {'not measured' if present else 'not run'}")
             continue
         best = max(rows, key=lambda s: float(rows[s]["ours"]))
         label = LABELS.get(best, best)
@@ -171,7 +173,8 @@ def audit_sentence(summary: pd.DataFrame, prefix: str) -> str:
     """SHIV's base rate of truly risky states and each flag reason's enrichment over it."""
     rate = _row(summary, f"{prefix}_audit_risky_rate")
     if not _measured(rate):
-        return f"the audit: not run (`{prefix}_audit_risky_rate`)"
+        done = "not run" if rate is None else "not measured (no audited runs)"
+        return f"the audit: {done} (`{prefix}_audit_risky_rate`)"
     parts = []
     for reason in AUDIT_REASONS:
         row = _row(summary, f"{prefix}_audit_enrichment_{reason}")
@@ -239,7 +242,8 @@ def fig6_finding(summary: pd.DataFrame, entry: Artifact = BY_NAME["fig6_query_se
     rows = {s: r for s, r in rows.items() if _measured(r)}
     head = f"- **{entry.title.split(':')[0]}** (query selection on driving, equal budgets). "
     if not rows or not _measured(random):
-        return head + f"Not run (`{p}_miss_auc_<selector>`)."
+        done = "Not run" if random is None else "Not measured"
+        return head + f"{done} (`{p}_miss_auc_<selector>`)."
     best = min(rows, key=lambda s: float(rows[s]["ours"]))
     r, label = rows[best], LABELS.get(best, best)
     low, high = random["ours"] - r["ci_high"], random["ours"] - r["ci_low"]

@@ -130,8 +130,15 @@ def test_absent_equal_budget_rows_say_not_run_rather_than_fail():
     empty = summary_frame(budgets=False)
     empty[["ours", "ci_low", "ci_high"]] = NAN
     text = findings_section(empty)
-    assert "No query reduction against DAgger is measurable" in bullet(text, "Needle")
-    assert "The audit: not run" in text and "Fig. 6** (query selection" in text
+    needle = bullet(text, "Needle")
+    assert "SHIV against DAgger: not measured (`needle_query_reduction`)" in needle
+    assert "Against random at SHIV's own budget: not measured" in needle
+    assert "The audit: not measured (no audited runs)" in needle
+    assert "Not measured (`fig6_miss_auc_<selector>`)" in text
+    # rows absent (artifacts not in this summary): not run
+    text = findings_section(empty[empty["artifact"] == "fig5_needle"])
+    assert "SHIV against DAgger: not run (`driving_query_reduction`)" in text
+    assert "The audit: not run (`driving_audit_risky_rate`)" in text
     assert "Not run (`fig6_miss_auc_<selector>`)" in text
 
 
