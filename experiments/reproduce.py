@@ -177,6 +177,11 @@ def ablation_seeds(ablation: Ablation, scale: str, seeds: int | None) -> int | N
     return ablation.paper_seeds if scale == "paper" and seeds is None else None
 
 
+def ablation_directory(ablation: Ablation, n_seeds: int | None) -> str:
+    """``ablations/<name>``, or ``ablations/<name>-<n>seeds`` when it runs fewer seeds."""
+    return ablation.directory + (f"-{n_seeds}seeds" if n_seeds else "")
+
+
 def plan_ablation(
     ablation: Ablation, scale: str, root: Path, launcher: str, seeds: int | None, extra: list[str]
 ) -> SweepPlan:
@@ -184,7 +189,6 @@ def plan_ablation(
     into ``ablations/<name>`` (``ablations/<name>-<n>seeds`` when it runs fewer seeds)."""
     n_seeds = ablation_seeds(ablation, scale, seeds)
     methods = ablation.methods if "method" in compose_sweep(ablation.artifact).params else None
-    directory = ablation.directory + (f"-{n_seeds}seeds" if n_seeds else "")
     plan = plan_sweep(
         ablation.artifact,
         scale,
@@ -194,7 +198,7 @@ def plan_ablation(
         extra,
         methods=methods,
         more=ablation.overrides,
-        directory=directory,
+        directory=ablation_directory(ablation, n_seeds),
         n_seeds=n_seeds,
     )
     plan.name, plan.kind, plan.ablation = f"ablation:{ablation.name}", "ablation", ablation.name
@@ -202,14 +206,20 @@ def plan_ablation(
 
 
 def plan_ablation_random_control(
-    ablation: Ablation, scale: str, root: Path, launcher: str, seeds: int | None, extra: list[str]
+    ablation_plan: SweepPlan,
+    ablation: Ablation,
+    scale: str,
+    root: Path,
+    launcher: str,
+    seeds: int | None,
+    extra: list[str],
 ) -> SweepPlan:
-    """An ablation's random control: the ablation's directory and seeds, ``method=random``
-    matched per iteration to the ablation's SHIV runs of the same seed, under the ablation's
-    overrides other than SHIV's own
+    """The random control of ``ablation`` (planned as ``ablation_plan``): the ablation's
+    directory and seeds, ``method=random`` matched per iteration to the ablation's SHIV runs
+    of the same seed, under the ablation's overrides other than SHIV's own
     (:attr:`~shiv.experiments.ablations.Ablation.control_overrides`)."""
     n_seeds = ablation_seeds(ablation, scale, seeds)
-    sweep_dir = plan_ablation(ablation, scale, root, launcher, seeds, extra).sweep_dir
+    sweep_dir = ablation_plan.sweep_dir
     plan = plan_sweep(
         ablation.artifact,
         scale,
@@ -219,7 +229,7 @@ def plan_ablation_random_control(
         extra,
         methods=("random",),
         more=(*ablation.control_overrides, f"method.match_dir={sweep_dir / 'shiv'}"),
-        directory=ablation.directory + (f"-{n_seeds}seeds" if n_seeds else ""),
+        directory=ablation_directory(ablation, n_seeds),
         n_seeds=n_seeds,
     )
     plan.name, plan.kind = f"ablation:{ablation.name}+random", "ablation_random"
@@ -250,7 +260,9 @@ def plan_all(
             plan = plan_ablation(a, scale, root, launcher, seeds, extra)
             plans.append(plan)
             if a.has_random_control:
-                plans.append(plan_ablation_random_control(a, scale, root, launcher, seeds, extra))
+                plans.append(
+                    plan_ablation_random_control(plan, a, scale, root, launcher, seeds, extra)
+                )
     return plans
 
 
