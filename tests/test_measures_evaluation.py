@@ -172,7 +172,8 @@ def test_grasping_reports_success_and_knocked_off_beside_the_cost(tmp_path):
     assert np.isnan(rows["grasping_final_success_rate_random"]["ours"])  # no random runs
     names = [q.name for q in LEARNING_CURVE.quantities(entry)]
     assert names[: len(LEARNING_CURVE.headline_quantities(entry))][0] == "grasping_query_reduction"
-    assert [r["quantity"] for r in task_rows(entry, frame)] == names[-7:]
+    n_head = len(LEARNING_CURVE.headline_quantities(entry))
+    assert [r["quantity"] for r in task_rows(entry, frame)] == names[n_head : n_head + 7]
     text = task_sentence(entry, pd.DataFrame(list(rows.values())), frame)
     assert "success rate 83.3 %" in text and "1 of 3 trials need no labels" in text
     assert "never left out of an average" in text
@@ -182,9 +183,7 @@ def test_grasping_reports_success_and_knocked_off_beside_the_cost(tmp_path):
     assert bare_rows["ours"].iloc[1:].isna().all()
     assert "not measured" in task_sentence(entry, bare_rows, bare)
     # The other domains have no task rows.
-    assert LEARNING_CURVE.quantities(BY_NAME["fig5_needle"]) == LEARNING_CURVE.headline_quantities(
-        BY_NAME["fig5_needle"]
-    )
+    assert LEARNING_CURVE.task_quantities(BY_NAME["fig5_needle"]) == []
 
 
 def test_table1_flag_share_of_the_first_roll_out_and_its_regimes():
