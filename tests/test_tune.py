@@ -72,6 +72,7 @@ def test_the_domain_grids_surround_the_paper_values():
     driving = default_grid("driving", 200.0)
     assert {50, 150, 200, 250, 350} <= set(driving) and min(driving) == 5
     assert set(default_grid("driving", 200.0, quick=True)) < set(driving)
+    assert default_grid("needle", 2.0, quick=True) == [1.0, 2.0, 4.0]  # one octave each side
     assert log_grid(3.0, octaves=1) == [1.5, 3.0, 6.0]
 
 
@@ -182,7 +183,8 @@ def test_shiv_tune_prints_the_table_and_the_chosen_sigma(tmp_path):
     header = next(line for line in done.stdout.splitlines() if line.lstrip().startswith("sigma"))
     assert {"sigma", "sigma_r", "labels", "loss"} <= set(header.split())
     rows = [line for line in done.stdout.splitlines() if re.match(r"^\s*\d", line)]
-    assert len(rows) == 5 and sum("<- chosen" in r for r in rows) == 1
+    assert len(rows) == len(default_grid("needle", 2.0, quick=True))
+    assert sum("<- chosen" in r for r in rows) == 1
     (value,) = re.findall(r"^chosen: sigma = ([\d.e+-]+) \(paper: 2\)", done.stdout, flags=re.M)
     assert float(value) in default_grid("needle", 2.0)
 

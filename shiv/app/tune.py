@@ -61,11 +61,12 @@ def default_grid(domain: str, value: float, quick: bool = False) -> list[float]:
 
     Driving: :data:`DRIVING_GRID` (:data:`DRIVING_QUICK_GRID` at scale=quick); any other
     domain: ``value * 2**j``, j in -2..2, a log-scale grid of two octaves each side (needle
-    sigma = 2: 0.5 to 8; grasping sigma = 6: 1.5 to 24).
+    sigma = 2: 0.5 to 8; grasping sigma = 6: 1.5 to 24), and one octave each side at
+    scale=quick (j in -1..1), so that a quick search of both keys tries 9 pairs, not 25.
     """
     if domain == "driving":
         return list(DRIVING_QUICK_GRID if quick else DRIVING_GRID)
-    return log_grid(value)
+    return log_grid(value, octaves=1 if quick else 2)
 
 
 def auto_keys(method: Any) -> list[str]:
