@@ -17,6 +17,7 @@ from shiv.experiments.learning_curve import LEARNING_CURVE
 from shiv.experiments.query_selection_figure import QUERY_SELECTION
 from shiv.experiments.registry import Artifact
 from shiv.experiments.registry import artifact as registry_entry
+from shiv.experiments.sigma_procedure import SIGMA_PROCEDURE
 from shiv.experiments.sigma_table import SIGMA_TABLE
 
 #: Every kind of artifact, by the name a registry entry gives as its ``kind``.
@@ -24,6 +25,7 @@ KINDS: dict[str, ArtifactKind] = {
     "learning_curve": LEARNING_CURVE,
     "query_selection": QUERY_SELECTION,
     "sigma_table": SIGMA_TABLE,
+    "sigma_procedure": SIGMA_PROCEDURE,
 }
 
 

@@ -42,8 +42,9 @@ Unit = Literal[
     "success rate",  # a share of evaluation episodes that succeed (printed in %)
     "objects knocked off",  # a mean count per evaluation episode
     "trials",  # a count of trials (seeds)
+    "bandwidth",  # a kernel bandwidth sigma on standardised features (printed as given)
 ]
-Kind = Literal["learning_curve", "query_selection", "sigma_table"]
+Kind = Literal["learning_curve", "query_selection", "sigma_table", "sigma_procedure"]
 NAN = float("nan")
 
 #: The paper's thresholds of normalised performance besides the headline level (Sec. VI-A:
@@ -208,6 +209,17 @@ ARTIFACTS: tuple[Artifact, ...] = (
         setup=(
             "Each sigma runs SHIV for {iterations} iterations on {n_seeds} tracks "
             "(paper: 6 iterations, 40 tracks) with our search supervisor."
+        ),
+    ),
+    Artifact(
+        name="sigma_procedure",
+        kind="sigma_procedure",
+        title="The paper's sigma procedure beside the paper's sigma (Sec. VI)",
+        setup=(
+            "The paper's values were tuned on its own feature spaces and supervisors; here the "
+            "same procedure (one SHIV trial of {iterations} iterations per grid point, on a "
+            "development trial) runs on our standardised features and our supervisors. The "
+            "paper's values stay the defaults of every other artifact."
         ),
     ),
 )

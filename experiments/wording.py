@@ -44,6 +44,8 @@ def fmt(value: float, unit: Unit) -> str:
         return f"{value:.1f} %"
     if unit == "states labelled":
         return f"{value:.0f}"
+    if unit == "bandwidth":
+        return f"{value:g}"
     return f"{value:.2f}"
 
 
@@ -55,6 +57,8 @@ def points(diff: float, unit: Unit) -> str:
         return f"{abs(diff):.1f} points"
     if unit == "states labelled":
         return f"{abs(diff):.0f} labels"
+    if unit == "bandwidth":
+        return f"{abs(diff):g}"
     return f"{abs(diff):.2f}"
 
 
@@ -84,6 +88,8 @@ def verdict(row: pd.Series) -> str:
     scale = str(row.get("scale", "paper"))
     if scale != "paper":
         return f"not comparable at {scale} scale"
+    if unit == "bandwidth":  # a choice from a grid, not an estimate: no interval to hold it
+        return "the paper's value" if ours == paper else f"{ours / paper:.3g} × the paper's"
     if not (is_finite_number(low) and is_finite_number(high)):
         side = "lower" if ours < paper else "higher"
         return f"{points(ours - paper, unit)} {side} ({NO_INTERVAL})"

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from test_sigma_procedure import write_procedure_runs
 
 from shiv.app.query_selection import BUDGETS, budget_column
 from shiv.app.run_identity import MANIFEST_FILE, write_manifest
@@ -75,6 +76,11 @@ QUANTITIES = (
         for m in ("performance", "labels", "first_flag_share")
         for s in (1, 5, 10, 25, 50, 150, 200, 250, 350)
     ]
+    + [
+        f"{d}_{k}_procedure"
+        for d in ("driving", "grasping", "needle")
+        for k in ("sigma", "sigma_r")
+    ]
 )
 ARTIFACT_FILES = [
     "fig5_needle.csv",
@@ -100,6 +106,7 @@ ARTIFACT_FILES = [
         ("fig5_needle", 80, 2 * QUICK_SEEDS),
         ("fig6_query_selection", 50, QUICK_SEEDS),
         ("table1_sigma_sensitivity", 360, 9 * QUICK_SEEDS),
+        ("sigma_procedure", 3, 3),  # one development trial per domain at every scale
     ],
 )
 def test_plans_count_the_jobs_of_each_sweep(tmp_path, name, paper_runs, quick_runs):
@@ -134,6 +141,7 @@ def test_each_learning_curve_sweep_is_followed_by_its_matched_random_control(tmp
         "fig5_needle+random",
         "fig6_query_selection",
         "table1_sigma_sensitivity",
+        "sigma_procedure",
     ]
     for name in LEARNING_CURVES:
         main_plan, random = plans[names.index(name)], plans[names.index(f"{name}+random")]
@@ -306,6 +314,7 @@ def synthetic(tmp_path_factory):
     learning_runs(sweeps["fig5_needle"], "needle")
     fig6_runs(sweeps["fig6_query_selection"])
     table1_runs(sweeps["table1_sigma_sensitivity"])
+    write_procedure_runs(sweeps["sigma_procedure"])
     out = tmp_path / "out"
     for name, directory in sweeps.items():
         aggregate(name, directory, out)
@@ -322,9 +331,13 @@ def test_summary_has_every_quantity_with_the_paper_value(synthetic):
     assert paper["driving_query_reduction"] == 0.71
     assert paper["fig6_miss_rate_shiv"] == 15
     assert paper["table1_labels_sigma_350"] == 521
+    assert paper["grasping_sigma_r_procedure"] == 5.0
     assert math.isnan(paper["fig6_query_rate_shiv"])
-    levels = summary["quantity"].str.endswith(("_headline_level", "_trials_without_labels"))
-    assert summary.loc[levels, "ci_low"].isna().all()  # a level is chosen, a count counted
+    levels = summary["quantity"].str.endswith(
+        ("_headline_level", "_trials_without_labels", "_procedure")
+    )
+    # A level and a bandwidth are chosen, a count counted: none has an interval.
+    assert summary.loc[levels, "ci_low"].isna().all()
     measured = summary[~levels].dropna(subset=["ours", "ci_low", "ci_high"])
     assert len(measured) == (~levels).sum()
     assert (measured["ci_low"] <= measured["ours"] + 1e-9).all()

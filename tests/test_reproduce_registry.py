@@ -112,6 +112,7 @@ def test_the_report_prints_by_unit_not_by_name():
     assert fmt(0.1234, "normalised performance difference") == "+0.123"
     assert fmt(1523.6, "states labelled") == "1524"
     assert fmt(0.956, "normalised performance") == "0.96"
+    assert fmt(0.25, "bandwidth") == "0.25" and fmt(200.0, "bandwidth") == "200"
     assert fmt(float("nan"), "fraction") == "n/a"
     assert points(-0.05, "fraction") == "5.0 points"
     assert points(12.0, "states labelled") == "12 labels"
