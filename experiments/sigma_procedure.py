@@ -39,6 +39,8 @@ KEYS = ("sigma", "sigma_r")
 GRID_COLUMNS = (
     "domain",
     "tune_seed",
+    "horizon",
+    "tolerance",
     *TABLE_COLUMNS,
     "paper_sigma",
     "paper_sigma_r",
@@ -48,6 +50,8 @@ GRID_COLUMNS = (
 CHOICE_COLUMNS = (
     "domain",
     "tune_seed",
+    "horizon",
+    "tolerance",
     "sigma",
     "sigma_r",
     "paper_sigma",
@@ -81,8 +85,9 @@ def paper_bandwidths(domain: str) -> dict[str, float]:
 
 def grid_tables(results: pd.DataFrame) -> pd.DataFrame:
     """Every run's grid table (:data:`GRID_FILE` in its ``run_dir``), tidy: one row per
-    domain, tuning trial and grid point, with the paper's values (the run's ``domain.sigma``
-    and ``domain.sigma_r``) and ``at_paper`` marking the paper's pair.
+    domain, tuning trial and grid point, with the trial's roll-out length and loss
+    tolerance, the paper's values (the run's ``domain.sigma`` and ``domain.sigma_r``) and
+    ``at_paper`` marking the paper's pair.
 
     A run with no grid table, or whose recorded choice (``sigma_chosen``,
     ``sigma_r_chosen``) is not its table's chosen row, is an error naming its directory.
@@ -104,6 +109,8 @@ def grid_tables(results: pd.DataFrame) -> pd.DataFrame:
                 f"{path}: its chosen row is not the run's recorded choice (sigma_chosen, "
                 f"sigma_r_chosen = {recorded}); re-run the sweep sigma_procedure"
             )
+        table.insert(0, "tolerance", float(first["tune.tolerance"]))
+        table.insert(0, "horizon", int(first["horizon"]))
         table.insert(0, "tune_seed", int(first["tune.seed"]))
         table.insert(0, "domain", str(first["domain"]))
         table["paper_sigma"] = float(first["domain.sigma"])
@@ -151,6 +158,8 @@ def choices(grid: pd.DataFrame) -> pd.DataFrame:
         row: dict[str, object] = {
             "domain": domain,
             "tune_seed": int(seed),
+            "horizon": int(pick["horizon"]),
+            "tolerance": float(pick["tolerance"]),
             "sigma": float(pick["sigma"]),
             "sigma_r": float(pick["sigma_r"]),
             "paper_sigma": float(pick["paper_sigma"]),
@@ -199,9 +208,9 @@ def to_markdown(grid: pd.DataFrame) -> str:
     """The procedure's choice beside the paper's pair per domain, then each domain's grid."""
     picks = choices(grid)
     lines = [
-        "| domain | trial | sigma (procedure) | paper | sigma_r (procedure) | paper "
+        "| domain | trial | steps | sigma (procedure) | paper | sigma_r (procedure) | paper "
         "| labels, loss (procedure) | labels, loss (paper's pair) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in picks.itertuples():
         at_paper = (
@@ -210,14 +219,16 @@ def to_markdown(grid: pd.DataFrame) -> str:
             else "not on the grid"
         )
         lines.append(
-            f"| {r.domain} | {r.tune_seed} | {r.sigma:g} | {r.paper_sigma:g} | {r.sigma_r:g} "
+            f"| {r.domain} | {r.tune_seed} | {r.horizon} | {r.sigma:g} | {r.paper_sigma:g} "
+            f"| {r.sigma_r:g} "
             f"| {r.paper_sigma_r:g} | {r.labels}, {r.loss:.3g} | {at_paper} |"
         )
     lines += [
         "",
-        "Labels: states the trial's supervisor labelled in its iterations; loss: the final "
-        "policy's mean surrogate loss on a held-out roll-out (the procedure's criterion). "
-        "Chosen: the fewest labels among the grid points within the tolerance of the best loss.",
+        "Steps: per roll-out of the trial; labels: states the trial's supervisor labelled in "
+        "its iterations; loss: the final policy's mean surrogate loss on a held-out roll-out "
+        "(the procedure's criterion). Chosen: the fewest labels among the grid points whose "
+        "loss is within the tolerance (relative) of the best.",
     ]
     for (domain, seed), table in grid.groupby(["domain", "tune_seed"], sort=True):
         lines += [
@@ -308,7 +319,7 @@ def procedure_sentences(grid: pd.DataFrame) -> str:
             f"(paper: {r.paper_sigma:g}) and sigma_r = {r.sigma_r:g} (paper: "
             f"{r.paper_sigma_r:g}); {edge_clause(r)}. It asked {r.labels} labels at loss "
             f"{r.loss:.3g}; {paper}; {r.n_within_tolerance} of the {r.n_grid} points lie "
-            "within the tolerance of the best loss."
+            f"within {100 * r.tolerance:g} % of the best loss."
         )
     return "\n\n".join(sentences)
 

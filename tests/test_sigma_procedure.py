@@ -130,6 +130,7 @@ def write_procedure_runs(root: Path, grids: dict[str, pd.DataFrame] = GRIDS) -> 
                 "domain.sigma": PAPER[domain][0],
                 "domain.sigma_r": PAPER[domain][1],
                 "tune.seed": 5000,
+                "tune.tolerance": 0.1,
             }
             for k in range(4)
         ]
@@ -166,7 +167,7 @@ def test_aggregation_writes_the_tidy_grid_and_the_choices_beside_the_papers(aggr
     assert bool(picks.loc["driving", "sigma_r_flat"]) and not picks.loc["driving", "sigma_flat"]
     assert picks.loc["needle", ["sigma_edge", "sigma_r_edge"]].tolist() == ["", ""]
     markdown = (out / "sigma_procedure.md").read_text()
-    assert "| needle | 5000 | 2 | 2 | 1 | 1 |" in markdown
+    assert "| needle | 5000 | 40 | 2 | 2 | 1 | 1 |" in markdown
     assert "**0.01 (100)** †" in markdown  # the needle's choice is the paper's pair
 
 
@@ -209,6 +210,7 @@ def test_the_report_names_each_pick_beside_the_papers_and_its_grid_edge(aggregat
     assert "no sigma_r of the grid changes the labels or the loss" in text
     assert "Needle (development trial 5000, 9 grid points)" in text
     assert "both lie inside the grid" in text
+    assert "1 of the 9 points lie within 10 % of the best loss" in text
     assert "the paper's pair is not on the grid" in text  # grasping's sigma_r grid is [2.5]
     assert "nan" not in text.lower()
 
