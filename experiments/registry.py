@@ -43,8 +43,9 @@ Unit = Literal[
     "objects knocked off",  # a mean count per evaluation episode
     "trials",  # a count of trials (seeds)
     "enrichment",  # a ratio to a base rate (1: the base rate), printed as 2.1x
+    "bandwidth",  # a kernel bandwidth sigma on standardised features (printed as given)
 ]
-Kind = Literal["learning_curve", "query_selection", "sigma_table"]
+Kind = Literal["learning_curve", "query_selection", "sigma_table", "sigma_procedure"]
 NAN = float("nan")
 
 #: The paper's thresholds of normalised performance besides the headline level (Sec. VI-A:
@@ -209,6 +210,17 @@ ARTIFACTS: tuple[Artifact, ...] = (
         setup=(
             "Each sigma runs SHIV for {iterations} iterations on {n_seeds} tracks "
             "(paper: 6 iterations, 40 tracks) with our search supervisor."
+        ),
+    ),
+    Artifact(
+        name="sigma_procedure",
+        kind="sigma_procedure",
+        title="The paper's sigma procedure beside the paper's sigma (Sec. VI)",
+        setup=(
+            "The paper's values were tuned on its own feature spaces and supervisors; here the "
+            "same procedure (one SHIV trial of {iterations} iterations per grid point, on a "
+            "development trial) runs on our standardised features and our supervisors. The "
+            "paper's values stay the defaults of every other artifact."
         ),
     ),
 )
