@@ -46,6 +46,7 @@ SELECTOR_CLASSES = {
     "random": RandomQuery,
     "safedagger": SafetyClassifier,
     "shiv": SHIV,
+    "shiv_code_b": SHIV,
 }
 
 #: Demonstration steps to fit every selector on: enough for the driving demonstrator to

@@ -31,6 +31,7 @@ def test_groups_have_the_documented_options():
         "random",
         "safedagger",
         "shiv",
+        "shiv_code_b",
     ]
     assert options("scale") == ["long", "paper", "quick"]
     assert "none" in options("sweep")
@@ -69,6 +70,19 @@ def test_every_sweep_composes(compose_cfg, sweep):
     validate(cfg)
     if sweep != "none":
         assert cfg.hydra.sweeper.params, f"sweep={sweep} sweeps nothing"
+
+
+def test_shiv_code_b_is_shiv_with_the_authors_carve_out(compose_cfg):
+    code_b = compose_cfg(["domain=needle", "method=shiv_code_b", "method.budget=0.15"])
+    validate(code_b)
+    shiv = compose_cfg(["domain=needle", "method=shiv"])
+    assert (code_b.method.name, code_b.method.carve_out, code_b.method.budget) == (
+        "shiv_code_b",
+        "last_state",
+        0.15,
+    )
+    assert code_b.method._target_ == shiv.method._target_ and shiv.method.carve_out == "eq4"
+    assert (code_b.method.sigma, code_b.method.eps) == (shiv.method.sigma, shiv.method.eps)
 
 
 def test_needle_shiv_uses_the_paper_parameters(compose_cfg):
