@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from shiv.experiments.equal_budget import EQUAL_BUDGET
 from shiv.experiments.kinds import ArtifactKind
 from shiv.experiments.learning_curve import LEARNING_CURVE
 from shiv.experiments.query_selection_figure import QUERY_SELECTION
@@ -24,6 +25,7 @@ KINDS: dict[str, ArtifactKind] = {
     "learning_curve": LEARNING_CURVE,
     "query_selection": QUERY_SELECTION,
     "sigma_table": SIGMA_TABLE,
+    "equal_budget": EQUAL_BUDGET,
 }
 
 

@@ -43,7 +43,7 @@ Unit = Literal[
     "objects knocked off",  # a mean count per evaluation episode
     "trials",  # a count of trials (seeds)
 ]
-Kind = Literal["learning_curve", "query_selection", "sigma_table"]
+Kind = Literal["learning_curve", "query_selection", "sigma_table", "equal_budget"]
 NAN = float("nan")
 
 #: The paper's thresholds of normalised performance besides the headline level (Sec. VI-A:
@@ -98,7 +98,8 @@ class Artifact:
     setup: str
     #: The title drawn on the figure (learning curves).
     figure_title: str = ""
-    #: Learning curves: the domain, which prefixes the artifact's quantity names.
+    #: Learning curves and equal-budget curves: the domain, which prefixes the artifact's
+    #: quantity names.
     domain: str = ""
     #: Learning curves: the paper's query reduction at matched performance (Sec. VI-A).
     paper_reduction: float = NAN
@@ -210,6 +211,24 @@ ARTIFACTS: tuple[Artifact, ...] = (
             "(paper: 6 iterations, 40 tracks) with our search supervisor."
         ),
     ),
+)
+#: The equal-budget learning curves, after the paper's artifacts (the paper has no such
+#: experiment, so they have no paper values): every selector at the same budgets as random.
+EQUAL_BUDGET_DOMAINS = ("driving", "grasping", "needle")
+ARTIFACTS += tuple(
+    Artifact(
+        name=f"budget_{domain}",
+        kind="equal_budget",
+        domain=domain,
+        title=f"Equal-budget learning curves: {domain} (every selector against random)",
+        figure_title=f"Equal budgets, {domain}: each selector against random asking as many",
+        setup=(
+            "Not in the paper, which compares selectors only at their own query rates: here "
+            "every selector asks the same share of each roll-out (its highest-scoring states), "
+            "over {n_seeds} seeds."
+        ),
+    )
+    for domain in EQUAL_BUDGET_DOMAINS
 )
 BY_NAME: dict[str, Artifact] = {a.name: a for a in ARTIFACTS}
 NAMES: tuple[str, ...] = tuple(BY_NAME)

@@ -22,7 +22,7 @@ from shiv.params import is_finite_number
 #: How each Fig. 6 selector is named in sentences (the registry's bar labels), and random.
 SELECTOR_LABELS: dict[str, str] = {
     name: selector.label for entry in ARTIFACTS for name, selector in entry.selectors.items()
-} | {"random": "Random"}
+} | {"random": "Random", "shiv_code_b": "SHIV (authors' code B)"}
 
 
 def fmt(value: float, unit: Unit) -> str:
@@ -74,6 +74,10 @@ def verdict(row: pd.Series) -> str:
     q, unit = row["quantity"], row["unit"]
     if not is_finite_number(ours):
         return "not measured"
+    if "_budget_" in q and q.endswith("_minus_random"):
+        # <domain>_budget_<b>_<selector>_minus_random: the selector against random at b.
+        selector = q.split("_budget_", 1)[1].removesuffix("_minus_random").split("_", 1)[1]
+        return verdict_against(low, high, SELECTOR_LABELS.get(selector, selector), "random")
     if q.endswith("_shiv_minus_random"):
         return verdict_against(low, high, "SHIV", "random")
     if q.startswith("fig6_beats_random_"):

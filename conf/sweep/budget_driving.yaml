@@ -1,0 +1,19 @@
+# @package _global_
+# Equal-budget learning curves (driving): every selector asks the same share b of each roll-out
+# (method.budget=b: its round(b x T) highest-scoring states at every online iteration), on
+# the first 20 of Fig. 3's 40 tracks.
+# Random at the same budget is the reference: it asks a random share b.
+# The question: does a selector's choice of states beat asking as many random ones?
+#   shiv-run -m sweep=budget_driving hydra/launcher=joblib
+defaults:
+  - common/artifact
+  - override /domain: driving
+
+hydra:
+  sweep:
+    subdir: ${method.name}/budget${method.budget}/seed${seed}
+  sweeper:
+    params:
+      method: random,novelty,shiv,shiv_code_b,qbc,confidence,ensemble,safedagger,knn
+      method.budget: 0.05,0.15,0.4
+      seed: range(0,20)

@@ -1,0 +1,535 @@
+"""Equal-budget learning curves: every selector asks the same share of each roll-out, against
+random asking as many.
+
+SHIV (Laskey et al., ICRA 2016, Sec. VI) is compared with DAgger, which asks about every state;
+its gain may come from asking fewer states rather than from asking the right ones. Here every
+selector runs with ``method.budget=b``: at every online iteration it asks the round(b x T)
+highest-scoring of the roll-out's T states, and ``method=random method.budget=b`` asks a random
+share b, so at each budget every curve sits at the same labels and the selection is the only
+difference. ``make_equal_budget`` turns one domain's sweep (``conf/sweep/budget_<domain>.yaml``:
+selectors x budgets x seeds) into
+
+- ``<artifact>.csv``: per selector, budget and iteration, the mean normalised performance over
+  seeds with its 95 % interval, the seeds behind it and the mean states labelled;
+- ``<artifact>_points.csv``: per selector and budget, the final policy's normalised
+  performance and its mean over the online iterations (1..K), each with its interval;
+- ``<artifact>_vs_random.csv``: per selector (random aside) and budget, the selector's
+  normalised performance minus random's at the same budget, paired by seed and averaged over
+  the online iterations (:func:`~shiv.experiments.measures.random_control_difference`), with
+  a seed-bootstrap interval that recomputes C_base and C_sup on every resample;
+- ``<artifact>.png``, drawn from ``<artifact>_points.csv`` alone.
+
+Normalised performance is (C_base - C) / (C_base - C_sup) on each policy's evaluation cost
+(:func:`~shiv.experiments.measures.measured_costs`), C_base the mean over seeds of iteration
+0's cost (the D0 policy, the same for every selector and budget of a seed), C_sup the
+supervisor's; where C_base - C_sup is too small to normalise by, every value is NaN. Runs that
+stopped early (the stop rule) keep their last policy for the later iterations. The curves'
+and points' intervals are bootstrap intervals of the mean over seeds with C_base and C_sup
+fixed; the differences against random are the ones ``summary.csv`` reports.
+
+:class:`EqualBudgetKind` is the kind's strategy: those files, the ``summary.csv`` rows
+``<domain>_budget_<b>_<selector>_minus_random`` (b in percent), and the REPORT sentences; no
+ablation uses it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from shiv.atomic import save_figure_atomic, write_csv_atomic
+from shiv.experiments.io import load_results
+from shiv.experiments.kinds import ArtifactKind
+from shiv.experiments.learning_curve import scale_note
+from shiv.experiments.measures import (
+    N_BOOT,
+    bootstrap_mean,
+    bootstrap_rng,
+    can_normalise,
+    measured_costs,
+    pad_runs,
+    random_control_difference,
+    verdict_against,
+)
+from shiv.experiments.registry import NAN, Artifact, Quantity, Unit, swept_values
+from shiv.experiments.wording import SELECTOR_LABELS, fmt, undefined_performance
+from shiv.params import is_finite_number
+
+#: The reference every selector is compared with at each budget.
+REFERENCE = "random"
+#: The selectors' order in the figure, the CSVs and the report (others follow, by name).
+SELECTOR_ORDER = (
+    "random",
+    "novelty",
+    "shiv",
+    "shiv_code_b",
+    "qbc",
+    "confidence",
+    "mmd",
+    "ensemble",
+    "safedagger",
+    "knn",
+)
+RUN_KEYS = ["method", "budget", "seed"]
+UNIT: Unit = "normalised performance difference"
+#: The figure's two panels: the measure of ``<artifact>_points.csv`` and its axis label.
+PANELS = {
+    "final": "the final policy",
+    "online_mean": "mean over the online iterations",
+}
+
+
+def label(selector: str) -> str:
+    """How a selector is named in the figure and the report."""
+    return SELECTOR_LABELS.get(selector, selector)
+
+
+def budget_label(budget: float) -> str:
+    """A budget as a percentage without trailing zeros (0.05 -> ``5``), as quantities name it."""
+    return f"{round(100 * float(budget), 6):g}"
+
+
+def ordered(selectors: list[str] | np.ndarray) -> list[str]:
+    """``selectors`` in :data:`SELECTOR_ORDER`, unknown ones last by name."""
+    rank = {s: i for i, s in enumerate(SELECTOR_ORDER)}
+    return sorted({str(s) for s in selectors}, key=lambda s: (rank.get(s, len(rank)), s))
+
+
+def with_budget_performance(results: pd.DataFrame) -> pd.DataFrame:
+    """The budget sweep's runs, padded per (selector, budget, seed), with ``performance``.
+
+    Rows without a ``budget`` (not runs of an equal-budget sweep) are left out. C_base is the
+    mean over seeds of each seed's iteration-0 cost, C_sup the mean over seeds of the
+    supervisor's; ``performance`` is NaN throughout where they cannot normalise.
+    """
+    data = measured_costs(results)
+    if "budget" not in data:
+        raise ValueError(
+            "the runs have no 'budget' column: an equal-budget artifact needs runs made with "
+            "method.budget=b (conf/sweep/budget_<domain>.yaml)"
+        )
+    data = data[data["budget"].notna()].copy()
+    data["budget"] = data["budget"].astype(float).round(6)
+    data["method"] = data["method"].astype(str)
+    data = pad_runs(data, RUN_KEYS)
+    base = data[data["iteration"] == 0].groupby("seed")["cost"].mean()
+    sup = data.groupby("seed")["supervisor_cost"].first()
+    c_base, c_sup = float(base.mean()), float(sup.mean())
+    normalisable = can_normalise(c_base, c_sup)
+    data["performance"] = (c_base - data["cost"]) / (c_base - c_sup) if normalisable else np.nan
+    return data
+
+
+def _interval(values: pd.Series, quantity: str, n_boot: int) -> tuple[float, float, float]:
+    """(mean, ci_low, ci_high) of ``values`` over seeds; NaN where nothing is finite."""
+    finite = values[np.isfinite(values.to_numpy(float))]
+    if finite.empty:
+        return NAN, NAN, NAN
+    low, high = bootstrap_mean(finite, bootstrap_rng(quantity), n_boot)
+    return float(finite.mean()), low, high
+
+
+def budget_curves(data: pd.DataFrame, artifact: str, n_boot: int = N_BOOT) -> pd.DataFrame:
+    """Per selector, budget and iteration: mean normalised performance over seeds, its 95 %
+    interval, the seeds and the mean states labelled (``data``: :func:`with_budget_performance`)."""
+    rows = []
+    for (selector, budget, iteration), cell in data.groupby(["method", "budget", "iteration"]):
+        name = f"{artifact}:{selector}:{budget_label(budget)}:{int(iteration)}"
+        mean, low, high = _interval(cell["performance"], name, n_boot)
+        rows.append(
+            {
+                "selector": selector,
+                "budget": float(budget),
+                "iteration": int(iteration),
+                "mean": mean,
+                "ci_low": low,
+                "ci_high": high,
+                "n_seeds": int(cell["seed"].nunique()),
+                "labels_mean": float(cell["states_labeled"].mean()),
+            }
+        )
+    return _sorted(pd.DataFrame(rows, columns=CURVE_COLUMNS), ["budget", "iteration"])
+
+
+CURVE_COLUMNS = [
+    "selector",
+    "budget",
+    "iteration",
+    "mean",
+    "ci_low",
+    "ci_high",
+    "n_seeds",
+    "labels_mean",
+]
+POINT_COLUMNS = ["selector", "budget", "measure", "mean", "ci_low", "ci_high", "n_seeds"]
+POINT_COLUMNS += ["labels_mean"]
+
+
+def _sorted(frame: pd.DataFrame, then: list[str]) -> pd.DataFrame:
+    """``frame`` by selector (:data:`SELECTOR_ORDER`), then by ``then``."""
+    if frame.empty:
+        return frame
+    rank = {s: i for i, s in enumerate(ordered(frame["selector"].unique()))}
+    key = frame["selector"].map(rank)
+    return (
+        frame.assign(_rank=key)
+        .sort_values(["_rank", *then])
+        .drop(columns="_rank")
+        .reset_index(drop=True)
+    )
+
+
+def budget_points(data: pd.DataFrame, artifact: str, n_boot: int = N_BOOT) -> pd.DataFrame:
+    """Per selector and budget: the final policy's normalised performance (``final``) and
+    each seed's mean over the online iterations 1..K (``online_mean``), mean over seeds with
+    a 95 % interval, and the final states labelled."""
+    last = int(data["iteration"].max())
+    rows = []
+    for (selector, budget), cell in data.groupby(["method", "budget"]):
+        per_seed = {
+            "final": cell[cell["iteration"] == last].groupby("seed")["performance"].mean(),
+            "online_mean": cell[cell["iteration"] >= 1].groupby("seed")["performance"].mean(),
+        }
+        labels = float(cell[cell["iteration"] == last]["states_labeled"].mean())
+        for measure, values in per_seed.items():
+            name = f"{artifact}:{selector}:{budget_label(budget)}:{measure}"
+            mean, low, high = _interval(values, name, n_boot)
+            rows.append(
+                {
+                    "selector": selector,
+                    "budget": float(budget),
+                    "measure": measure,
+                    "mean": mean,
+                    "ci_low": low,
+                    "ci_high": high,
+                    "n_seeds": int(cell["seed"].nunique()),
+                    "labels_mean": labels,
+                }
+            )
+    return _sorted(pd.DataFrame(rows, columns=POINT_COLUMNS), ["measure", "budget"])
+
+
+def quantity_name(domain: str, budget: float, selector: str) -> str:
+    """``summary.csv``'s name of a selector against random at a budget (b in percent)."""
+    return f"{domain}_budget_{budget_label(budget)}_{selector}_minus_random"
+
+
+VS_RANDOM_COLUMNS = [
+    "selector",
+    "budget",
+    "difference",
+    "ci_low",
+    "ci_high",
+    "boot_defined",
+    "labels_selector",
+    "labels_random",
+    "n_seeds",
+]
+
+
+def against_random(
+    data: pd.DataFrame,
+    domain: str,
+    selectors: list[str] | None = None,
+    budgets: list[float] | None = None,
+    n_boot: int = N_BOOT,
+) -> pd.DataFrame:
+    """Per selector (random aside) and budget: its normalised performance minus random's at
+    the same budget, paired by seed, averaged over the online iterations, with a
+    seed-bootstrap interval from the generator of its ``summary.csv`` name.
+
+    ``selectors`` and ``budgets`` default to those in ``data``; a pair without runs, or
+    whose budget has no random runs, gets NaN (and ``n_seeds`` 0), as does every pair where
+    C_base - C_sup is too small to normalise by.
+    """
+    selectors = ordered(data["method"].unique()) if selectors is None else list(selectors)
+    budgets = sorted(data["budget"].unique()) if budgets is None else list(budgets)
+    rows = []
+    for selector in (s for s in selectors if s != REFERENCE):
+        for budget in budgets:
+            at = data[np.isclose(data["budget"], float(budget))]
+            pair = at[at["method"].isin([selector, REFERENCE])]
+            result = random_control_difference(
+                pair,
+                treatment=selector,
+                control=REFERENCE,
+                n_boot=n_boot,
+                rng=bootstrap_rng(quantity_name(domain, budget, selector)),
+            )
+            rows.append(
+                {
+                    "selector": selector,
+                    "budget": float(budget),
+                    "difference": result["difference"],
+                    "ci_low": result["ci_low"],
+                    "ci_high": result["ci_high"],
+                    "boot_defined": result["boot_defined"],
+                    "labels_selector": result[f"labels_{selector}"],
+                    "labels_random": result[f"labels_{REFERENCE}"],
+                    "n_seeds": result["n_seeds"],
+                }
+            )
+    return pd.DataFrame(rows, columns=VS_RANDOM_COLUMNS)
+
+
+# --- the figure ---------------------------------------------------------------------------
+
+#: Nine selectors must stay apart: a colour and a marker each (random: dashed black).
+COLOURS = {
+    "random": "black",
+    "novelty": "#1f77b4",
+    "shiv": "#e6750a",
+    "shiv_code_b": "#8c4a00",
+    "qbc": "#2ca02c",
+    "confidence": "#d62728",
+    "mmd": "#17becf",
+    "ensemble": "#9467bd",
+    "safedagger": "#e377c2",
+    "knn": "#7f7f7f",
+}
+MARKERS = {
+    "random": "",
+    "novelty": "o",
+    "shiv": "s",
+    "shiv_code_b": "D",
+    "qbc": "^",
+    "confidence": "v",
+    "mmd": "<",
+    "ensemble": "P",
+    "safedagger": "X",
+    "knn": "*",
+}
+
+
+def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) -> Path:
+    """Two panels against the budget (% of each roll-out asked): the final policy's
+    normalised performance and its mean over the online iterations, one line per selector
+    with its 95 % band, random dashed black as the reference. Drawn from the points CSV."""
+    points = pd.read_csv(points_csv)
+    fig = Figure(figsize=(11, 4.6))
+    axes = fig.subplots(1, 2, sharey=True)
+    defined = points["mean"].notna().any() if not points.empty else False
+    budgets = sorted(points["budget"].unique()) if not points.empty else []
+    for ax, (measure, panel_title) in zip(axes, PANELS.items(), strict=True):
+        panel = points[points["measure"] == measure]
+        for selector in ordered(panel["selector"].unique()) if not panel.empty else []:
+            line = panel[panel["selector"] == selector].sort_values("budget")
+            x = 100 * line["budget"]
+            reference = selector == REFERENCE
+            colour = COLOURS.get(selector)
+            ax.plot(
+                x,
+                line["mean"],
+                ls="--" if reference else "-",
+                lw=2.4 if reference else 1.4,
+                marker=MARKERS.get(selector, "o"),
+                ms=5,
+                color=colour,
+                label=label(selector),
+                zorder=3 if reference else 2,
+            )
+            ax.fill_between(
+                x,
+                line["ci_low"],
+                line["ci_high"],
+                color=colour if colour else "0.5",
+                alpha=0.12 if reference else 0.08,
+                lw=0,
+            )
+        ax.set_xticks([100 * b for b in budgets])
+        ax.set_xlabel("budget: % of each roll-out's states asked")
+        ax.set_title(panel_title, fontsize=10)
+        ax.axhline(1.0, color="0.4", ls=":", lw=1)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("normalised performance")
+    axes[1].legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8, frameon=False)
+    heading = title
+    if not defined:
+        heading += "\nnormalised performance undefined: C_base - C_sup is too small to normalise by"
+    fig.suptitle(heading, y=1.0)
+    n = int(points["n_seeds"].max()) if not points.empty else 0
+    footer = (
+        f"lines: mean over {n} seeds; bands: 95 % bootstrap interval over seeds; dotted: the "
+        "supervisor (1); random (dashed black) asks as many states, chosen at random"
+    )
+    if note := scale_note(scale):
+        footer += f"\n{note}"
+    fig.text(0.01, -0.02, footer, fontsize=7, va="top", ha="left", color="0.3")
+    fig.subplots_adjust(right=0.8, wspace=0.08)
+    return save_figure_atomic(fig, png_path)
+
+
+def make_equal_budget(
+    results_root: str | Path,
+    out_dir: str | Path,
+    artifact: str,
+    domain: str,
+    title: str,
+    n_boot: int = N_BOOT,
+    skip_unfinished: bool = False,
+) -> pd.DataFrame:
+    """Aggregate an equal-budget sweep into the artifact's CSVs and figure; returns the
+    differences against random (``<artifact>_vs_random.csv``)."""
+    out = Path(out_dir)
+    results = load_results(results_root, skip_unfinished)
+    data = with_budget_performance(results)
+    scale = ",".join(sorted(results["scale"].astype(str).unique())) if "scale" in results else ""
+    write_csv_atomic(budget_curves(data, artifact, n_boot), out / f"{artifact}.csv")
+    points_csv = write_csv_atomic(
+        budget_points(data, artifact, n_boot), out / f"{artifact}_points.csv"
+    )
+    versus = against_random(data, domain, n_boot=n_boot)
+    write_csv_atomic(versus, out / f"{artifact}_vs_random.csv")
+    plot_equal_budget(points_csv, out / f"{artifact}.png", title, scale or "paper")
+    return versus
+
+
+# --- REPORT sentences ---------------------------------------------------------------------
+
+
+def budget_sentence(versus: pd.DataFrame, budget: float) -> str:
+    """At one budget: the best selector against random with its interval, and which beat it."""
+    rows = versus[np.isclose(versus["budget"], budget)]
+    measured = rows[rows["difference"].map(is_finite_number)]
+    head = f"At {budget_label(budget)} % of each roll-out"
+    if measured.empty:
+        return f"{head}, no selector is compared with random (no paired runs to normalise)."
+    best = measured.loc[measured["difference"].idxmax()]
+    name = label(str(best["selector"]))
+    interval = (
+        f" [{fmt(best['ci_low'], UNIT)}, {fmt(best['ci_high'], UNIT)}]"
+        if is_finite_number(best["ci_low"])
+        else ""
+    )
+    excludes = is_finite_number(best["ci_low"]) and (best["ci_low"] > 0 or best["ci_high"] < 0)
+    text = (
+        f"{head}, the best against random is {name}, {fmt(best['difference'], UNIT)}"
+        f"{interval} ({int(best['n_seeds'])} seeds): "
+        f"{verdict_against(best['ci_low'], best['ci_high'], name, 'random')}"
+        f"{'' if excludes else ' (its interval includes zero)'}."
+    )
+    winners = [label(str(r["selector"])) for _, r in measured.iterrows() if r["ci_low"] > 0]
+    losers = [label(str(r["selector"])) for _, r in measured.iterrows() if r["ci_high"] < 0]
+    if winners:
+        text += f" Beating random (interval above zero): {', '.join(winners)}."
+    else:
+        text += " No selector beats random at this budget."
+    if losers:
+        text += f" Random beats {', '.join(losers)}."
+    return text
+
+
+def report_sentences(out_dir: Path, entry: Artifact, results: pd.DataFrame | None) -> str:
+    """The REPORT section's sentences: how the comparison is measured, then one per budget."""
+    path = out_dir / f"{entry.name}_vs_random.csv"
+    if not path.is_file():
+        return "The sweep produced no results, so there is nothing to compare."
+    versus = pd.read_csv(path)
+    intro = (
+        "Every selector asks the same share of each roll-out, its highest-scoring states, and "
+        "random asks as many states chosen at random; the measure is the selector's normalised "
+        "performance minus random's at the same budget, paired by seed and averaged over the "
+        "online iterations (95 % interval over seeds)."
+    )
+    if not versus["difference"].map(is_finite_number).any():
+        why = undefined_performance(results) if results is not None else None
+        if why is not None:
+            return f"{intro} No difference is measurable because {why}."
+    sentences = [budget_sentence(versus, b) for b in sorted(versus["budget"].unique())]
+    return "\n\n".join([intro, *sentences])
+
+
+# --- the kind -----------------------------------------------------------------------------
+
+
+class EqualBudgetKind(ArtifactKind):
+    """Every selector and random at the same budgets, on one domain."""
+
+    def aggregate(
+        self, entry: Artifact, results_dir: Path, out_dir: Path, skip_unfinished: bool
+    ) -> pd.DataFrame:
+        return make_equal_budget(
+            results_dir,
+            out_dir,
+            artifact=entry.name,
+            domain=entry.domain,
+            title=entry.figure_title or entry.title,
+            skip_unfinished=skip_unfinished,
+        )
+
+    def selectors_and_budgets(self, entry: Artifact) -> tuple[list[str], list[float]]:
+        """The selectors (random aside) and budgets the artifact's sweep runs, from its YAML."""
+        selectors = ordered(swept_values(entry.name, "method"))
+        budgets = sorted(float(b) for b in swept_values(entry.name, "method.budget"))
+        return [s for s in selectors if s != REFERENCE], budgets
+
+    def quantities(self, entry: Artifact) -> list[Quantity]:
+        selectors, budgets = self.selectors_and_budgets(entry)
+        return [
+            Quantity(
+                quantity_name(entry.prefix, b, s),
+                UNIT,
+                measure="minus_random",
+                of=f"{s}:{budget_label(b)}",
+            )
+            for b in budgets
+            for s in selectors
+        ]
+
+    def summary_rows(
+        self, entry: Artifact, artifact_dir: Path | None, results: pd.DataFrame | None
+    ) -> list[dict[str, object]]:
+        path = artifact_dir / f"{entry.name}_vs_random.csv" if artifact_dir is not None else None
+        versus = pd.read_csv(path) if path is not None and path.is_file() else None
+        rows = []
+        for quantity in self.quantities(entry):
+            value = (NAN, NAN, NAN)
+            if versus is not None:
+                selector, budget = quantity.of.split(":")
+                hit = versus[
+                    (versus["selector"] == selector)
+                    & np.isclose(versus["budget"], float(budget) / 100)
+                ]
+                if len(hit):
+                    r = hit.iloc[0]
+                    value = (float(r["difference"]), float(r["ci_low"]), float(r["ci_high"]))
+            rows.append(quantity.row(entry.name, *value))
+        return rows
+
+    def report_text(
+        self,
+        entry: Artifact,
+        rows: pd.DataFrame,
+        out_dir: Path,
+        results: pd.DataFrame | None,
+        ablation_text: str,
+    ) -> str:
+        text = report_sentences(out_dir, entry, results)
+        return f"{text}\n\n{ablation_text}" if ablation_text else text
+
+    def ablation_numbers(self, frame: pd.DataFrame) -> dict[str, object]:
+        """No ablation varies an equal-budget artifact: no numbers."""
+        return {}
+
+    def ablation_cells(self, default: pd.Series, ablated: pd.Series) -> str:
+        """No ablation varies an equal-budget artifact: no cells."""
+        return ""
+
+
+#: The kind's one instance.
+EQUAL_BUDGET = EqualBudgetKind()
+
+__all__ = [
+    "EQUAL_BUDGET",
+    "EqualBudgetKind",
+    "against_random",
+    "budget_curves",
+    "budget_points",
+    "make_equal_budget",
+    "plot_equal_budget",
+    "quantity_name",
+    "with_budget_performance",
+]
