@@ -41,6 +41,8 @@ from shiv.experiments.reproduce import (
 from shiv.experiments.summary import COLUMNS, build_summary
 
 FIG6 = ("confidence", "mmd", "qbc", "novelty", "shiv", "ensemble", "safedagger", "knn")
+BUDGET_SELECTORS = ("novelty", "shiv", "shiv_code_b", "qbc", "confidence", "ensemble")
+BUDGET_SELECTORS += ("safedagger", "knn")
 QUANTITIES = (
     [
         q
@@ -74,6 +76,13 @@ QUANTITIES = (
         f"table1_{m}_sigma_{s}"
         for m in ("performance", "labels", "first_flag_share")
         for s in (1, 5, 10, 25, 50, 150, 200, 250, 350)
+    ]
+    + [
+        f"{d}_budget_{b}_{s}_minus_random"
+        for d in ("driving", "grasping", "needle")
+        for b in (5, 15, 40)
+        for s in BUDGET_SELECTORS
+        if d == "driving" or s != "confidence"
     ]
 )
 ARTIFACT_FILES = [
@@ -134,6 +143,9 @@ def test_each_learning_curve_sweep_is_followed_by_its_matched_random_control(tmp
         "fig5_needle+random",
         "fig6_query_selection",
         "table1_sigma_sensitivity",
+        "budget_driving",
+        "budget_grasping",
+        "budget_needle",
     ]
     for name in LEARNING_CURVES:
         main_plan, random = plans[names.index(name)], plans[names.index(f"{name}+random")]
@@ -294,6 +306,33 @@ def table1_runs(root: Path, seeds: int = 4) -> None:
             write_run(root / f"sigma{float(sigma)}" / f"seed{s}", rows)
 
 
+def budget_runs(root: Path, domain: str, seeds: int = 3) -> None:
+    """Random and every selector at the three budgets: selector i gains 0.2 i cost units on
+    random at every online iteration, more on some seeds than others."""
+    selectors = (
+        "random",
+        *(s for s in BUDGET_SELECTORS if domain == "driving" or s != "confidence"),
+    )
+    for i, method in enumerate(selectors):
+        for budget in (0.05, 0.15, 0.4):
+            for s in range(seeds):
+                rows = [
+                    {
+                        "domain": domain,
+                        "method": method,
+                        "budget": budget,
+                        "seed": s,
+                        "iteration": k,
+                        "states_labeled": k * round(100 * budget),
+                        "cost": 10.0 - 2 * k - (0.2 * i * (1 + s) if k else 0.0),
+                        "supervisor_cost": 1.0,
+                        "horizon": 40,
+                    }
+                    for k in range(3)
+                ]
+                write_run(root / method / f"budget{budget}" / f"seed{s}", rows)
+
+
 @pytest.fixture(scope="module")
 def synthetic(tmp_path_factory):
     """Sweep directories of all five artifacts with fake runs, aggregated into ``out``
@@ -306,6 +345,8 @@ def synthetic(tmp_path_factory):
     learning_runs(sweeps["fig5_needle"], "needle")
     fig6_runs(sweeps["fig6_query_selection"])
     table1_runs(sweeps["table1_sigma_sensitivity"])
+    for domain in ("driving", "grasping", "needle"):
+        budget_runs(sweeps[f"budget_{domain}"], domain)
     out = tmp_path / "out"
     for name, directory in sweeps.items():
         aggregate(name, directory, out)
@@ -351,6 +392,11 @@ def test_report_embeds_figures_and_compares_every_artifact(synthetic):
     text = write_report(out, summary, sweeps, "quick").read_text()
     for png in ("fig3_driving", "fig4_grasping", "fig5_needle", "fig6_query_selection"):
         assert f"]({png}.png)" in text
+    for domain in ("driving", "grasping", "needle"):
+        assert f"](budget_{domain}.png)" in text
+        assert f"## Equal-budget learning curves: {domain}" in text
+    assert text.index("## Table I") < text.index("## Equal-budget learning curves: driving")
+    assert "Beating random (interval above zero):" in text
     assert "](fig6_query_selection_curves.png)" in text
     assert "At equal budgets" in text
     assert "| sigma |" in text
