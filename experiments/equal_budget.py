@@ -165,7 +165,7 @@ CURVE_COLUMNS = [
     "labels_mean",
 ]
 POINT_COLUMNS = ["selector", "budget", "measure", "mean", "ci_low", "ci_high", "n_seeds"]
-POINT_COLUMNS += ["labels_mean"]
+POINT_COLUMNS += ["labels_mean", "cost_mean"]
 
 
 def _sorted(frame: pd.DataFrame, then: list[str]) -> pd.DataFrame:
@@ -185,16 +185,19 @@ def _sorted(frame: pd.DataFrame, then: list[str]) -> pd.DataFrame:
 def budget_points(data: pd.DataFrame, artifact: str, n_boot: int = N_BOOT) -> pd.DataFrame:
     """Per selector and budget: the final policy's normalised performance (``final``) and
     each seed's mean over the online iterations 1..K (``online_mean``), mean over seeds with
-    a 95 % interval, and the final states labelled."""
+    a 95 % interval, the final states labelled, and the same mean of the raw cost (what the
+    figure draws where normalised performance is undefined)."""
     last = int(data["iteration"].max())
     rows = []
     for (selector, budget), cell in data.groupby(["method", "budget"]):
-        per_seed = {
-            "final": cell[cell["iteration"] == last].groupby("seed")["performance"].mean(),
-            "online_mean": cell[cell["iteration"] >= 1].groupby("seed")["performance"].mean(),
+        rows_of = {
+            "final": cell[cell["iteration"] == last],
+            "online_mean": cell[cell["iteration"] >= 1],
         }
         labels = float(cell[cell["iteration"] == last]["states_labeled"].mean())
-        for measure, values in per_seed.items():
+        for measure, rows_in in rows_of.items():
+            values = rows_in.groupby("seed")["performance"].mean()
+            cost = float(rows_in.groupby("seed")["cost"].mean().mean())
             name = f"{artifact}:{selector}:{budget_label(budget)}:{measure}"
             mean, low, high = _interval(values, name, n_boot)
             rows.append(
@@ -207,6 +210,7 @@ def budget_points(data: pd.DataFrame, artifact: str, n_boot: int = N_BOOT) -> pd
                     "ci_high": high,
                     "n_seeds": int(cell["seed"].nunique()),
                     "labels_mean": labels,
+                    "cost_mean": cost,
                 }
             )
     return _sorted(pd.DataFrame(rows, columns=POINT_COLUMNS), ["measure", "budget"])
@@ -307,7 +311,9 @@ MARKERS = {
 def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) -> Path:
     """Two panels against the budget (% of each roll-out asked): the final policy's
     normalised performance and its mean over the online iterations, one line per selector
-    with its 95 % band, random dashed black as the reference. Drawn from the points CSV."""
+    with its 95 % band, random dashed black as the reference. Drawn from the points CSV;
+    where normalised performance is undefined, the raw mean cost without bands, and the
+    title says why."""
     points = pd.read_csv(points_csv)
     fig = Figure(figsize=(11, 4.6))
     axes = fig.subplots(1, 2, sharey=True)
@@ -322,7 +328,7 @@ def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) 
             colour = COLOURS.get(selector)
             ax.plot(
                 x,
-                line["mean"],
+                line["mean"] if defined else line["cost_mean"],
                 ls="--" if reference else "-",
                 lw=2.4 if reference else 1.4,
                 marker=MARKERS.get(selector, "o"),
@@ -331,6 +337,8 @@ def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) 
                 label=label(selector),
                 zorder=3 if reference else 2,
             )
+            if not defined:
+                continue
             ax.fill_between(
                 x,
                 line["ci_low"],
@@ -342,18 +350,27 @@ def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) 
         ax.set_xticks([100 * b for b in budgets])
         ax.set_xlabel("budget: % of each roll-out's states asked")
         ax.set_title(panel_title, fontsize=10)
-        ax.axhline(1.0, color="0.4", ls=":", lw=1)
+        if defined:
+            ax.axhline(1.0, color="0.4", ls=":", lw=1)
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("normalised performance")
+    axes[0].set_ylabel(
+        "normalised performance" if defined else "mean evaluation cost (raw; lower is better)"
+    )
     axes[1].legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8, frameon=False)
     heading = title
     if not defined:
-        heading += "\nnormalised performance undefined: C_base - C_sup is too small to normalise by"
-    fig.suptitle(heading, y=1.0)
+        heading += (
+            "\nraw cost: normalised performance is undefined (C_base - C_sup is too small to "
+            "normalise by)"
+        )
+    fig.suptitle(heading, y=1.04 if not defined else 1.0)
     n = int(points["n_seeds"].max()) if not points.empty else 0
     footer = (
         f"lines: mean over {n} seeds; bands: 95 % bootstrap interval over seeds; dotted: the "
         "supervisor (1); random (dashed black) asks as many states, chosen at random"
+        if defined
+        else f"lines: mean over {n} seeds; random (dashed black) asks as many states, chosen "
+        "at random"
     )
     if note := scale_note(scale):
         footer += f"\n{note}"
