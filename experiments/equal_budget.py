@@ -308,10 +308,15 @@ MARKERS = {
 }
 
 
+#: Horizontal spacing of the selectors' points around each budget (percentage points).
+DODGE = 0.45
+
+
 def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) -> Path:
     """Two panels against the budget (% of each roll-out asked): the final policy's
     normalised performance and its mean over the online iterations, one line per selector
-    with its 95 % band, random dashed black as the reference. Drawn from the points CSV;
+    with its 95 % interval as error bars, random dashed black with a grey band as the
+    reference. Drawn from the points CSV;
     where normalised performance is undefined, the raw mean cost without bands, and the
     title says why."""
     points = pd.read_csv(points_csv)
@@ -321,16 +326,21 @@ def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) 
     budgets = sorted(points["budget"].unique()) if not points.empty else []
     for ax, (measure, panel_title) in zip(axes, PANELS.items(), strict=True):
         panel = points[points["measure"] == measure]
-        for selector in ordered(panel["selector"].unique()) if not panel.empty else []:
+        names = ordered(panel["selector"].unique()) if not panel.empty else []
+        others = [s for s in names if s != REFERENCE]
+        for selector in names:
             line = panel[panel["selector"] == selector].sort_values("budget")
-            x = 100 * line["budget"]
             reference = selector == REFERENCE
-            colour = COLOURS.get(selector)
+            # Selectors side by side around each budget, so nine error bars stay apart.
+            shift = 0.0 if reference else DODGE * (others.index(selector) - (len(others) - 1) / 2)
+            x = 100 * line["budget"] + shift
+            colour = COLOURS.get(selector, "0.5")
+            y = line["mean"] if defined else line["cost_mean"]
             ax.plot(
                 x,
-                line["mean"] if defined else line["cost_mean"],
+                y,
                 ls="--" if reference else "-",
-                lw=2.4 if reference else 1.4,
+                lw=2.4 if reference else 1.2,
                 marker=MARKERS.get(selector, "o"),
                 ms=5,
                 color=colour,
@@ -339,14 +349,14 @@ def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) 
             )
             if not defined:
                 continue
-            ax.fill_between(
-                x,
-                line["ci_low"],
-                line["ci_high"],
-                color=colour if colour else "0.5",
-                alpha=0.12 if reference else 0.08,
-                lw=0,
-            )
+            if reference:
+                ax.fill_between(x, line["ci_low"], line["ci_high"], color="0.6", alpha=0.25, lw=0)
+            else:
+                below = (y - line["ci_low"]).clip(lower=0)
+                above = (line["ci_high"] - y).clip(lower=0)
+                ax.errorbar(
+                    x, y, yerr=[below, above], fmt="none", ecolor=colour, elinewidth=0.9, capsize=2
+                )
         ax.set_xticks([100 * b for b in budgets])
         ax.set_xlabel("budget: % of each roll-out's states asked")
         ax.set_title(panel_title, fontsize=10)
@@ -366,8 +376,9 @@ def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) 
     fig.suptitle(heading, y=1.04 if not defined else 1.0)
     n = int(points["n_seeds"].max()) if not points.empty else 0
     footer = (
-        f"lines: mean over {n} seeds; bands: 95 % bootstrap interval over seeds; dotted: the "
-        "supervisor (1); random (dashed black) asks as many states, chosen at random"
+        f"lines: mean over {n} seeds; bars (random: grey band): 95 % bootstrap interval over "
+        "seeds; dotted: the supervisor (1)\nrandom (dashed black) asks as many states, chosen "
+        "at random; selectors are drawn side by side around each budget"
         if defined
         else f"lines: mean over {n} seeds; random (dashed black) asks as many states, chosen "
         "at random"
