@@ -19,6 +19,9 @@ units and the paper's values come from each artifact's kind
   selector's miss), in percentage points;
 - ``table1_performance_sigma_<s>`` and ``table1_labels_sigma_<s>``: final normalised
   performance and states labelled for SHIV with bandwidth s, for each s the sweep runs.
+- ``<domain>_budget_<b>_<selector>_minus_random``: at budget b (percent of each roll-out),
+  the selector's normalised performance minus random's asking as many, paired by seed and
+  averaged over the online iterations (``budget_<domain>_vs_random.csv``); no paper value.
 
 Every interval is a 95 % percentile interval of ``scipy.stats.bootstrap`` over seeds, each
 from its own generator derived from the reproduction's seed and the quantity's name
