@@ -59,9 +59,10 @@ def test_each_budget_sweep_runs_every_selector_at_every_budget_on_its_seeds(doma
 
 def test_the_budget_artifacts_follow_the_papers_and_have_no_random_control(tmp_path):
     names = [a.name for a in ARTIFACTS]
-    assert names[5:] == ["budget_driving", "budget_grasping", "budget_needle"]
+    assert names[-3:] == ["budget_driving", "budget_grasping", "budget_needle"]
+    assert all(a.kind != "equal_budget" for a in ARTIFACTS[:5])
     plans = plan_all(list(NAMES), "quick", tmp_path, "joblib", None, [], ablations=False)
-    assert [p.name for p in plans][-3:] == names[5:]
+    assert [p.name for p in plans][-3:] == names[-3:]
     assert not any(p.name.startswith("budget_") and "+" in p.name for p in plans)
 
 
