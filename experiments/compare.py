@@ -25,8 +25,9 @@ import pandas as pd
 
 #: Columns that describe the run's circumstances, not its results.
 CIRCUMSTANCE_COLUMNS = ("wall_time_s", "config_hash")
-#: Path parts and file names that record the machine, the paths or the attempt.
-SKIPPED_PARTS = ("logs", ".hydra")
+#: Path parts and file names that record the machine, the paths or the attempt (and the
+#: shared-work cache, which holds no result of its own and exists only when it was on).
+SKIPPED_PARTS = ("logs", ".hydra", "cache")
 SKIPPED_NAMES = ("multirun.yaml", "manifest.json")
 
 

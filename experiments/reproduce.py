@@ -44,12 +44,19 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import RangeSweep
 
 from shiv.app.memory import prefer_small_pages
+from shiv.atomic import write_csv_atomic
 from shiv.experiments.ablations import ABLATIONS, Ablation, ablation_table, write_ablation_table
 from shiv.experiments.artifacts import aggregate, kind_of
 from shiv.experiments.progress import SweepProgress
 from shiv.experiments.registry import NAMES, compose_sweep, expand, jobs
 from shiv.experiments.report import write_report
 from shiv.experiments.summary import build_summary, write_summary
+from shiv.experiments.timing import (
+    STAGES_FILE,
+    format_timing,
+    timing_table,
+    write_timing,
+)
 
 SCALES = ("paper", "quick")
 LAUNCHERS = ("joblib", "ray", "submitit_local", "submitit_slurm")
@@ -350,6 +357,47 @@ class OutputLock:
         self.lock.release()
 
 
+#: The shared-work cache of a reproduction, below its output directory.
+CACHE_DIR = "cache"
+
+
+def cache_override(out: Path) -> str:
+    """The ``shiv-run`` override that points every run at ``<out>/cache`` (absolute, so the
+    launchers' workers find it wherever they start)."""
+    return f"cache_dir='{(out / CACHE_DIR).resolve()}'"
+
+
+def stage_row(plan: SweepPlan, wall_s: float, code: int) -> dict[str, object]:
+    """One stage's line of :data:`STAGES_FILE`."""
+    return {
+        "stage": plan.name,
+        "artifact": plan.artifact,
+        "kind": plan.kind,
+        "sweep_dir": str(plan.sweep_dir),
+        "runs": plan.n_runs,
+        "wall_s": round(wall_s, 3),
+        "exit_code": code,
+    }
+
+
+def write_stages(stages: list[dict[str, object]], path: Path) -> None:
+    """The stages launched so far and their wall times (``logs/stages.csv``)."""
+    write_csv_atomic(pd.DataFrame(stages), path)
+
+
+def print_timing(out: Path) -> None:
+    """The time table of the runs (:mod:`shiv.experiments.timing`), written to
+    ``<out>/timing.csv`` and printed; a failure to build it is one line, never the loss
+    of the artifacts."""
+    try:
+        table = timing_table(out)
+        write_timing(table, out)
+    except (OSError, ValueError, KeyError) as err:
+        print(f"reproduce: no time table ({type(err).__name__}: {err})", file=sys.stderr)
+        return
+    print(f"reproduce: time per artifact and stage\n{format_timing(table)}", file=sys.stderr)
+
+
 def start_stamp(directory: Path) -> float:
     """Write ``directory/.started`` and return its modification time: the reproduction's
     start on the clock of the file system the runs write to (which may be a cluster's)."""
@@ -368,8 +416,13 @@ def reproduce(
     extra: list[str] | None = None,
     progress: bool | None = None,
     ablations: bool = True,
+    cache: bool = True,
 ) -> int:
-    """Run the sweeps, aggregate and report. Returns 0, or 1 if a sweep failed."""
+    """Run the sweeps, aggregate and report. Returns 0, or 1 if a sweep failed.
+
+    ``cache``: every run reuses the work the methods of a seed share from
+    ``<out>/cache`` (:mod:`shiv.app.cache`; the results are the same without it).
+    """
     if scale not in SCALES:
         raise ValueError(f"scale={scale!r} is not allowed: one of {SCALES}")
     names = list(only) if only else list(NAMES)
@@ -378,7 +431,8 @@ def reproduce(
         raise ValueError(f"unknown sweeps {unknown}: choose from {list(NAMES)}")
     out = Path(out)
     root = out / "sweeps"
-    plans = plan_all(names, scale, root, launcher, seeds, list(extra or []), ablations)
+    extra = [*([cache_override(out)] if cache else []), *(extra or [])]
+    plans = plan_all(names, scale, root, launcher, seeds, extra, ablations)
     total = sum(p.n_runs for p in plans)
     print(
         f"reproduce: {len(plans)} sweeps, {total} runs at scale={scale} with "
@@ -411,6 +465,7 @@ def _reproduce_locked(
 ) -> int:
     env = sweep_env(launcher)
     started = time.perf_counter()
+    stages: list[dict[str, object]] = []
     done: dict[str, Path] = {}
     ablation_dirs: dict[str, Path] = {}
     failed: list[str] = []
@@ -433,10 +488,13 @@ def _reproduce_locked(
                 code = run_sweep(plan, out / "logs" / f"{log_name}.log", env)
                 finished = bar.refresh()
                 status = "done" if code == 0 else f"FAILED (exit {code})"
+                wall_s = time.perf_counter() - t0
                 bar.write(
-                    f"reproduce: {plan.name} {status} in {time.perf_counter() - t0:.0f} s; "
+                    f"reproduce: {plan.name} {status} in {wall_s:.0f} s; "
                     f"{finished}/{total} runs finished"
                 )
+                stages.append(stage_row(plan, wall_s, code))
+                write_stages(stages, out / "logs" / STAGES_FILE)
                 if code != 0:
                     failed.append(plan.name)
                 elif plan.kind == "main":
@@ -462,6 +520,7 @@ def _reproduce_locked(
             print(f"reproduce: sweep {name} failed; see {log}", file=sys.stderr)
         return 1
     write_outputs(out, done, scale, ablation_dirs, failed)
+    print_timing(out)
     print(
         f"reproduce: artifacts, summary.csv and REPORT.md in {out} "
         f"({time.perf_counter() - started:.0f} s in all)",
@@ -498,6 +557,12 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="skip the ablation sweeps (the REPORT's ablation table is then empty)",
     )
+    parser.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="compute the work every method of a seed shares in every run instead of once "
+        f"(default: reuse it from <out>/{CACHE_DIR}; the results are the same)",
+    )
     parser.add_argument("overrides", nargs="*", help="Hydra overrides for every shiv-run call")
     args = parser.parse_intermixed_args(argv)
     only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
@@ -510,6 +575,7 @@ def main(argv: list[str] | None = None) -> int:
             only,
             args.overrides,
             ablations=not args.no_ablations,
+            cache=not args.no_cache,
         )
     except ValueError as err:
         print(f"reproduce: {err}", file=sys.stderr)

@@ -122,6 +122,7 @@ def audit(
     train_loss: np.ndarray,
     asked: np.ndarray,
     reasons: dict[str, np.ndarray],
+    labels: list[Any] | None = None,
 ) -> dict[str, float]:
     """Label every state of ``trajectory`` for the record and score the selection.
 
@@ -132,8 +133,11 @@ def audit(
     risky, :func:`truly_risky`), ``audit_recall`` (share of the truly risky states among
     the ``asked`` steps; NaN when none is risky) and ``audit_precision_<reason>`` (share of
     truly risky states among those each flag reason flagged; NaN when it flagged none).
+    ``labels``: the supervisor's labels of every roll-out state when they are known already
+    (e.g. iteration 0's, shared by every method of a seed); None: labelled here.
     """
-    labels = Supervisor(env).label(trajectory.snapshots)
+    if labels is None:
+        labels = Supervisor(env).label(trajectory.snapshots)
     risky = truly_risky(policy, trajectory.controls, labels, train_loss)
     was_asked = np.zeros(len(trajectory), dtype=bool)
     was_asked[np.asarray(asked, dtype=int)] = True

@@ -217,6 +217,13 @@ class OnlineLearner:
     reference_cost : float or None
         The supervisor's cost (C_sup), shown beside the policy's in the log line, with the
         env's ``cost_unit`` (e.g. ``iteration 2/6: cost 3 crashes (supervisor 1.2), ...``).
+    shared : callable or None
+        ``shared(part, compute) -> value``: where iteration 0's method-independent work
+        comes from (its roll-out, its evaluation episodes and the audit's labels: iteration
+        0 is the policy of D0 alone, the same for every selector), e.g. a
+        :class:`shiv.app.cache.SharedWork` that returns the value another run of the same
+        seed stored. None (default): computed here. It must return what ``compute()``
+        would: the policy of D0 is refitted either way and the results do not change.
 
     Attributes
     ----------
@@ -244,6 +251,7 @@ class OnlineLearner:
         eval_episodes: int = 0,
         eval_horizon: int | None = None,
         reference_cost: float | None = None,
+        shared: Callable[[str, Callable[[], Any]], Any] | None = None,
     ) -> None:
         self.env = env
         self.estimator = estimator
@@ -262,6 +270,7 @@ class OnlineLearner:
         self.eval_episodes = eval_episodes
         self.eval_horizon = eval_horizon
         self.reference_cost = reference_cost
+        self.shared = shared
 
     def learn(
         self,
@@ -342,21 +351,29 @@ class OnlineLearner:
         with clock("policy_fit"):
             policy = rounds.fit_policy()
         with clock("rollout"):
-            trajectory = rollout(
-                self.env,
-                policy_controller(policy),
-                self.horizon,
-                derive_seed(self.seed, "rollout", k),
+            trajectory = self._once(
+                k,
+                "iteration0_rollout",
+                lambda: rollout(
+                    self.env,
+                    policy_controller(policy),
+                    self.horizon,
+                    derive_seed(self.seed, "rollout", k),
+                ),
             )
         measures: dict[str, float] = {}
         if self.eval_episodes:
             with clock("eval"):
-                evaluation = evaluate(
-                    self.env,
-                    policy,
-                    self.eval_episodes,
-                    self.eval_horizon or self.horizon,
-                    self.seed,
+                evaluation = self._once(
+                    k,
+                    "iteration0_eval",
+                    lambda: evaluate(
+                        self.env,
+                        policy,
+                        self.eval_episodes,
+                        self.eval_horizon or self.horizon,
+                        self.seed,
+                    ),
                 )
             measures.update(evaluation_measures(evaluation))
         train_loss = surrogate_loss(policy, rounds.X, rounds.U)
@@ -379,12 +396,32 @@ class OnlineLearner:
             picked = self._ask(result, rounds, supervisor, clock)
             if self.audit:
                 with clock("audit"):
+                    labels = self._once(
+                        k,
+                        "iteration0_audit_labels",
+                        lambda: Supervisor(self.env).label(trajectory.snapshots),
+                    )
                     result.measures.update(
-                        audit(self.env, policy, trajectory, train_loss, picked, rounds.reasons_)
+                        audit(
+                            self.env,
+                            policy,
+                            trajectory,
+                            train_loss,
+                            picked,
+                            rounds.reasons_,
+                            labels=labels,
+                        )
                     )
         result.wall_time_s = time.perf_counter() - start
         self._log(result, done)
         return result, done
+
+    def _once(self, k: int, part: str, compute: Callable[[], Any]) -> Any:
+        """``compute()``, or at iteration 0 (the policy of D0, the same for every selector)
+        the value ``shared`` holds for ``part``."""
+        if k != 0 or self.shared is None:
+            return compute()
+        return self.shared(part, compute)
 
     def _ask(
         self, result: IterationResult, rounds: LearningRounds, supervisor: Any, clock: _Stopwatch

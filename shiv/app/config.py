@@ -407,7 +407,10 @@ class RunConfig:
 
     ``eval_episodes`` (>= 1) evaluation episodes of ``eval_horizon`` steps score each
     iteration's policy; ``audit`` labels every roll-out state for the record (never with a
-    human supervisor).
+    human supervisor). ``cache_dir``: where the work every method of a seed shares (D0,
+    C_sup, iteration 0's roll-out, evaluation and audit labels) is kept and reused, keyed
+    by everything it depends on (:mod:`shiv.app.cache`; results are the same either way,
+    so it is not part of a run's identity); null (default): no cache.
     """
 
     domain: DomainConfig = MISSING
@@ -432,6 +435,8 @@ class RunConfig:
     pictures: bool = True
     resume: bool = True
     output_dir: str = SI("${hydra:runtime.output_dir}")
+    # The shared-work cache's directory (null: off); bookkeeping, like output_dir.
+    cache_dir: str | None = None
 
 
 def register_configs(method_dirs: typing.Iterable[Any] = ()) -> None:
@@ -674,6 +679,12 @@ def validate(cfg: DictConfig) -> None:
             "control of Fig. 6 is computed from each selector's query rate)",
         )
     _require(cfg.seed >= 0, "seed", cfg.seed, "an integer >= 0")
+    _require(
+        cfg.get("cache_dir") is None or str(cfg.cache_dir).strip() != "",
+        "cache_dir",
+        cfg.get("cache_dir"),
+        "null (no cache) or a directory path",
+    )
     _require(
         isinstance(cfg.eval_episodes, int) and cfg.eval_episodes >= 1,
         "eval_episodes",

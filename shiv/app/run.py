@@ -23,6 +23,7 @@ from shiv.app.builders import (
     build_policy,
     build_selector,
 )
+from shiv.app.cache import compute_here, shared_work
 from shiv.app.config import ConfigError
 from shiv.app.results import (
     RESULTS_FILE,
@@ -174,6 +175,16 @@ def resolve_bandwidths(cfg: DictConfig, out: Path) -> tuple[DictConfig, dict[str
     return resolve_auto_bandwidths(cfg, run_dir=out)
 
 
+def scripted_start(cfg: DictConfig, env: ShivEnv) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """What every method of a seed starts from: D0 = (X0, U0) from the scripted
+    demonstrator, C_sup over the domain's supervisor episodes, and C_sup over the
+    evaluation episodes."""
+    seed = int(cfg.seed)
+    X0, U0 = collect_demonstrations(env, cfg.demo_episodes, cfg.demo_horizon, seed)
+    c_sup = supervisor_cost(env, cfg.domain.supervisor_episodes, cfg.horizon, seed)
+    return X0, U0, c_sup, supervisor_eval_cost(cfg, env)
+
+
 def supervisor_eval_cost(cfg: DictConfig, env: ShivEnv) -> float:
     """C_sup over the run's evaluation episodes (the start states the learner evaluates
     each policy on)."""
@@ -234,15 +245,17 @@ def learn_online(
     (paper Sec. V), each written durably; the oracles are closed however learning ends."""
     seed = int(cfg.seed)
     budget = cfg.method.get("budget")
+    shared = shared_work(cfg) or compute_here
     supervisor, demonstrator = build_oracles(cfg, env, out, fingerprint, person)
     try:
         if demonstrator is None:
-            X0, U0 = collect_demonstrations(env, cfg.demo_episodes, cfg.demo_horizon, seed)
+            X0, U0, c_sup, c_sup_eval = shared("start", lambda: scripted_start(cfg, env))
             demo_s = 0.0
         else:
             X0, U0 = demonstrator.collect(env, cfg.demo_episodes, cfg.demo_horizon, seed)
             demo_s = demonstrator.seconds
-        c_sup = supervisor_cost(env, cfg.domain.supervisor_episodes, cfg.horizon, seed)
+            c_sup = supervisor_cost(env, cfg.domain.supervisor_episodes, cfg.horizon, seed)
+            c_sup_eval = supervisor_eval_cost(cfg, env)
         selector = build_selector(cfg, env)
         facts = RunFacts(
             d0_size=len(X0),
@@ -250,7 +263,7 @@ def learn_online(
             demonstration_s=demo_s,
             flag_reasons=reported_reasons(selector, budget),
             budget=float("nan") if budget is None else float(budget),
-            supervisor_eval_cost=supervisor_eval_cost(cfg, env),
+            supervisor_eval_cost=c_sup_eval,
             chosen=chosen,
         )
         learner = OnlineLearner(
@@ -268,6 +281,7 @@ def learn_online(
             keep_trajectories=bool(cfg.scale.keep_trajectories),
             budget=budget,
             reference_cost=c_sup,
+            shared=None if shared is compute_here else shared,
             **evaluation_settings(cfg),
         )
         durable = DurableResults(cfg, env, out, facts, fingerprint)

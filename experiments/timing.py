@@ -1,0 +1,220 @@
+"""``python -m shiv.experiments.timing <out>``: where a reproduction's time went.
+
+For every stage of a finished (or partly finished) reproduction in ``<out>`` (a paper
+sweep, its random control, an ablation) and every artifact: the runs, their seconds, the
+stage's wall seconds, and the share of the runs' seconds spent in roll-outs, the
+supervisor, policy fits, selector fits and scores, the audit and the evaluation episodes
+(results.csv's ``time_*`` columns; ``other`` is the rest: D0, C_sup, building the domain,
+pictures). A run's seconds are from its job directory's start (Hydra's ``.hydra`` record)
+to its manifest, written last: one process, on one core unless BLAS threads add more. The
+stages' wall seconds are ``logs/stages.csv`` (written by the reproduction); an older
+reproduction without it gets them from its sweep logs (the last attempt's start line to the
+log's last write). Writes ``<out>/timing.csv`` and prints the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from datetime import datetime
+from pathlib import Path
+
+import pandas as pd
+
+from shiv.atomic import write_csv_atomic
+
+TIMING_FILE = "timing.csv"
+STAGES_FILE = "stages.csv"
+#: The phases of an iteration (results.csv's ``time_<phase>_s``), in the table's order.
+PHASES = (
+    "rollout",
+    "supervisor",
+    "policy_fit",
+    "selector_fit",
+    "selector_score",
+    "audit",
+    "eval",
+)
+COLUMNS = (
+    "artifact",
+    "stage",
+    "runs",
+    "cpu_s",
+    "wall_s",
+    *(f"share_{p}" for p in PHASES),
+    "share_other",
+)
+_ATTEMPT = re.compile(r"^=== attempt started (\d{4}-\d\d-\d\d \d\d:\d\d:\d\d)", re.MULTILINE)
+
+
+def run_seconds(run_dir: Path) -> float:
+    """A finished run's seconds: its ``.hydra`` record (the job's start) to its manifest."""
+    start = run_dir / ".hydra" / "config.yaml"
+    end = run_dir / "manifest.json"
+    if not (start.is_file() and end.is_file()):
+        return float("nan")
+    return max(0.0, end.stat().st_mtime - start.stat().st_mtime)
+
+
+def run_rows(sweep_dir: Path) -> pd.DataFrame:
+    """One row per finished run below ``sweep_dir``: its method, seconds and phase sums."""
+    rows = []
+    for results in sorted(Path(sweep_dir).rglob("results.csv")):
+        run_dir = results.parent
+        if not (run_dir / "manifest.json").is_file():
+            continue
+        frame = pd.read_csv(results)
+        method = str(frame["method"].iloc[0]) if "method" in frame and len(frame) else ""
+        row = {"run_dir": str(run_dir), "method": method, "run_s": run_seconds(run_dir)}
+        for phase in PHASES:
+            column = f"time_{phase}_s"
+            row[phase] = float(frame[column].sum()) if column in frame else 0.0
+        rows.append(row)
+    return pd.DataFrame(rows, columns=["run_dir", "method", "run_s", *PHASES])
+
+
+def log_wall_seconds(log: Path) -> float:
+    """A stage's wall seconds from its sweep log: the last attempt's start to the log's
+    last write (NaN without a start line)."""
+    try:
+        starts = _ATTEMPT.findall(log.read_text(errors="replace"))
+    except OSError:
+        return float("nan")
+    if not starts:
+        return float("nan")
+    started = datetime.strptime(starts[-1], "%Y-%m-%d %H:%M:%S").timestamp()
+    return max(0.0, log.stat().st_mtime - started)
+
+
+def stages_of(out: Path) -> pd.DataFrame:
+    """The stages of the reproduction in ``out``: ``logs/stages.csv`` or, without it, the
+    sweep directories below ``out/sweeps`` and their logs."""
+    recorded = out / "logs" / STAGES_FILE
+    if recorded.is_file():
+        stages = pd.read_csv(recorded).drop_duplicates("stage", keep="last")
+        stages.loc[stages["kind"] == "ablation", "artifact"] = "ablations"
+        return stages[["stage", "artifact", "kind", "sweep_dir", "wall_s"]]
+    rows = []
+    for label in sorted(p for p in (out / "sweeps").glob("*") if p.is_dir()):
+        for sweep_dir in sorted(p for p in label.iterdir() if p.is_dir()):
+            if sweep_dir.name == "ablations":
+                for ablation in sorted(p for p in sweep_dir.iterdir() if p.is_dir()):
+                    name = f"ablation:{ablation.name}"
+                    rows.append((name, "ablations", "ablation", ablation))
+                continue
+            rows.append((sweep_dir.name, sweep_dir.name, "main", sweep_dir))
+            if (sweep_dir / "random").is_dir():
+                rows.append((f"{sweep_dir.name}+random", sweep_dir.name, "random", sweep_dir))
+    frame = pd.DataFrame(rows, columns=["stage", "artifact", "kind", "sweep_dir"])
+    frame["wall_s"] = [
+        log_wall_seconds(out / "logs" / f"{stage.replace(':', '_')}.log")
+        for stage in frame["stage"]
+    ]
+    return frame
+
+
+def _stage_runs(runs: pd.DataFrame, kind: str, shared_with_random: bool) -> pd.DataFrame:
+    """The runs of a stage in its sweep directory: the random control's are the
+    ``method=random`` runs of a sweep that has one, the main stage's the others."""
+    if kind == "random":
+        return runs[runs["method"] == "random"]
+    if shared_with_random:
+        return runs[runs["method"] != "random"]
+    return runs
+
+
+def _summary(artifact: str, stage: str, runs: pd.DataFrame, wall_s: float) -> dict:
+    cpu = float(runs["run_s"].sum()) if len(runs) else 0.0
+    row: dict = {"artifact": artifact, "stage": stage, "runs": len(runs), "cpu_s": cpu}
+    row["wall_s"] = wall_s
+    spent = 0.0
+    for phase in PHASES:
+        seconds = float(runs[phase].sum()) if len(runs) else 0.0
+        spent += seconds
+        row[f"share_{phase}"] = seconds / cpu if cpu > 0 else float("nan")
+    row["share_other"] = max(0.0, cpu - spent) / cpu if cpu > 0 else float("nan")
+    return row
+
+
+def timing_table(out: str | Path) -> pd.DataFrame:
+    """The time table of the reproduction in ``out``: a row per stage, then a row per
+    artifact over its stages (``stage`` = ``all``), then the whole (``artifact`` = ``all``)."""
+    out = Path(out)
+    stages = stages_of(out)
+    if stages.empty:
+        raise ValueError(f"{out} holds no sweep of a reproduction (no {out / 'sweeps'})")
+    with_random = set(stages.loc[stages["kind"] == "random", "sweep_dir"].astype(str))
+    cache: dict[str, pd.DataFrame] = {}
+    rows, per_stage = [], []
+    for stage in stages.itertuples(index=False):
+        sweep_dir = str(stage.sweep_dir)
+        if sweep_dir not in cache:
+            cache[sweep_dir] = run_rows(Path(sweep_dir))
+        runs = _stage_runs(cache[sweep_dir], stage.kind, sweep_dir in with_random)
+        per_stage.append((stage.artifact, runs, float(stage.wall_s)))
+        rows.append(_summary(stage.artifact, stage.stage, runs, float(stage.wall_s)))
+    artifacts = list(dict.fromkeys(a for a, _, _ in per_stage))
+    for artifact in artifacts:
+        parts = [(r, w) for a, r, w in per_stage if a == artifact]
+        if len(parts) > 1:
+            runs = pd.concat([r for r, _ in parts], ignore_index=True)
+            rows.append(_summary(artifact, "all", runs, sum(w for _, w in parts)))
+    everything = pd.concat([r for _, r, _ in per_stage], ignore_index=True)
+    rows.append(_summary("all", "all", everything, sum(w for _, _, w in per_stage)))
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def write_timing(table: pd.DataFrame, out: str | Path) -> Path:
+    """``<out>/timing.csv``, atomically."""
+    return write_csv_atomic(table, Path(out) / TIMING_FILE)
+
+
+def format_timing(table: pd.DataFrame) -> str:
+    """The table as aligned text: seconds to 0.1 s, shares in per cent."""
+    shown = table.copy()
+    for column in ("cpu_s", "wall_s"):
+        shown[column] = shown[column].map(lambda v: f"{v:.1f}")
+    for column in [c for c in shown.columns if c.startswith("share_")]:
+        shown[column] = shown[column].map(lambda v: "n/a" if pd.isna(v) else f"{100 * v:.0f}%")
+    shown.columns = [c.removeprefix("share_") for c in shown.columns]
+    return shown.to_string(index=False)
+
+
+def format_markdown(table: pd.DataFrame) -> str:
+    """The table as Markdown (BENCHMARKS.md)."""
+    shown = table.copy()
+    for column in ("cpu_s", "wall_s"):
+        shown[column] = shown[column].map(lambda v: f"{v:.0f}")
+    for column in [c for c in shown.columns if c.startswith("share_")]:
+        shown[column] = shown[column].map(lambda v: "n/a" if pd.isna(v) else f"{100 * v:.0f} %")
+    shown.columns = [c.removeprefix("share_") for c in shown.columns]
+    header = "| " + " | ".join(shown.columns) + " |"
+    rule = "|" + "|".join("---" for _ in shown.columns) + "|"
+    body = ["| " + " | ".join(str(v) for v in row) + " |" for row in shown.itertuples(index=False)]
+    return "\n".join([header, rule, *body])
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(
+        prog="python -m shiv.experiments.timing",
+        description="Print (and write timing.csv) where a reproduction's time went.",
+    )
+    parser.add_argument("out", type=Path, help="the reproduction's output directory")
+    parser.add_argument("--markdown", action="store_true", help="print Markdown instead")
+    parser.add_argument("--no-write", action="store_true", help=f"do not write <out>/{TIMING_FILE}")
+    args = parser.parse_args(argv)
+    try:
+        table = timing_table(args.out)
+    except (OSError, ValueError) as err:
+        print(f"timing: {err}", file=sys.stderr)
+        return 2
+    if not args.no_write:
+        write_timing(table, args.out)
+    print(format_markdown(table) if args.markdown else format_timing(table))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
