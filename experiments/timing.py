@@ -1,15 +1,17 @@
 """``python -m shiv.experiments.timing <out>``: where a reproduction's time went.
 
 For every stage of a finished (or partly finished) reproduction in ``<out>`` (a paper
-sweep, its random control, an ablation) and every artifact: the runs, their seconds, the
-stage's wall seconds, and the share of the runs' seconds spent in roll-outs, the
-supervisor, policy fits, selector fits and scores, the audit and the evaluation episodes
-(results.csv's ``time_*`` columns; ``other`` is the rest: D0, C_sup, building the domain,
-pictures). A run's seconds are from its job directory's start (Hydra's ``.hydra`` record)
-to its manifest, written last: one process, on one core unless BLAS threads add more. The
-stages' wall seconds are ``logs/stages.csv`` (written by the reproduction); an older
-reproduction without it gets them from its sweep logs (the last attempt's start line to the
-log's last write). Writes ``<out>/timing.csv`` and prints the table.
+sweep, its random control, an ablation) and every artifact: the runs, their seconds
+(``run_s``), the stage's wall seconds (``wall_s``), and the share of the runs' seconds spent
+in roll-outs, the supervisor, policy fits, selector fits and scores, the audit and the
+evaluation episodes (results.csv's ``time_*`` columns; ``other`` is the rest: D0, C_sup,
+building the domain, pictures). A run's seconds are from its job directory's start
+(Hydra's ``.hydra`` record) to its manifest, written last: one process's elapsed time, its
+CPU time on one core when the machine is not oversubscribed (under load it includes the
+waits for a core). The stages' wall seconds are ``logs/stages.csv`` (written by the
+reproduction); an older reproduction without it gets them from its sweep logs (the last
+attempt's start line to the log's last write). Writes ``<out>/timing.csv`` and prints the
+table.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ COLUMNS = (
     "artifact",
     "stage",
     "runs",
-    "cpu_s",
+    "run_s",
     "wall_s",
     *(f"share_{p}" for p in PHASES),
     "share_other",
@@ -125,15 +127,17 @@ def _stage_runs(runs: pd.DataFrame, kind: str, shared_with_random: bool) -> pd.D
 
 
 def _summary(artifact: str, stage: str, runs: pd.DataFrame, wall_s: float) -> dict:
-    cpu = float(runs["run_s"].sum()) if len(runs) else 0.0
-    row: dict = {"artifact": artifact, "stage": stage, "runs": len(runs), "cpu_s": cpu}
+    seconds_in_runs = float(runs["run_s"].sum()) if len(runs) else 0.0
+    row: dict = {"artifact": artifact, "stage": stage, "runs": len(runs)}
+    row["run_s"] = seconds_in_runs
     row["wall_s"] = wall_s
     spent = 0.0
     for phase in PHASES:
         seconds = float(runs[phase].sum()) if len(runs) else 0.0
         spent += seconds
-        row[f"share_{phase}"] = seconds / cpu if cpu > 0 else float("nan")
-    row["share_other"] = max(0.0, cpu - spent) / cpu if cpu > 0 else float("nan")
+        row[f"share_{phase}"] = seconds / seconds_in_runs if seconds_in_runs > 0 else float("nan")
+    rest = max(0.0, seconds_in_runs - spent)
+    row["share_other"] = rest / seconds_in_runs if seconds_in_runs > 0 else float("nan")
     return row
 
 
@@ -173,7 +177,7 @@ def write_timing(table: pd.DataFrame, out: str | Path) -> Path:
 def format_timing(table: pd.DataFrame) -> str:
     """The table as aligned text: seconds to 0.1 s, shares in per cent."""
     shown = table.copy()
-    for column in ("cpu_s", "wall_s"):
+    for column in ("run_s", "wall_s"):
         shown[column] = shown[column].map(lambda v: f"{v:.1f}")
     for column in [c for c in shown.columns if c.startswith("share_")]:
         shown[column] = shown[column].map(lambda v: "n/a" if pd.isna(v) else f"{100 * v:.0f}%")
@@ -184,7 +188,7 @@ def format_timing(table: pd.DataFrame) -> str:
 def format_markdown(table: pd.DataFrame) -> str:
     """The table as Markdown (BENCHMARKS.md)."""
     shown = table.copy()
-    for column in ("cpu_s", "wall_s"):
+    for column in ("run_s", "wall_s"):
         shown[column] = shown[column].map(lambda v: f"{v:.0f}")
     for column in [c for c in shown.columns if c.startswith("share_")]:
         shown[column] = shown[column].map(lambda v: "n/a" if pd.isna(v) else f"{100 * v:.0f} %")

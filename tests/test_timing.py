@@ -57,12 +57,12 @@ def test_stages_recorded_by_the_reproduction_split_runs_and_phases(reproduction)
     ).to_csv(out / "logs" / "stages.csv", index=False)
     table = timing_table(out)
     main_stage = _row(table, "fig5_needle")
-    assert main_stage["runs"] == 2 and main_stage["cpu_s"] == pytest.approx(16.0, abs=0.01)
+    assert main_stage["runs"] == 2 and main_stage["run_s"] == pytest.approx(16.0, abs=0.01)
     assert main_stage["wall_s"] == 30.0
     assert main_stage["share_rollout"] == pytest.approx(6.0 / 16.0, abs=1e-3)
     assert main_stage["share_other"] == pytest.approx(1 - 8.0 / 16.0, abs=1e-3)
     control = _row(table, "fig5_needle+random")
-    assert control["runs"] == 1 and control["cpu_s"] == pytest.approx(4.0, abs=0.01)
+    assert control["runs"] == 1 and control["run_s"] == pytest.approx(4.0, abs=0.01)
     assert _row(table, "ablation:needle_x")["artifact"] == "ablations"
     assert _row(table, "all", "fig5_needle")["runs"] == 3
     whole = _row(table, "all", "all")
