@@ -5,7 +5,8 @@ directories): byte for byte, and for CSVs value for value once the columns that 
 a run went rather than *what* it found are set aside (wall-clock times, and ``config_hash``,
 which includes the code's fingerprint and so changes with any edit). Files that name the
 machine, the output path or the attempt are skipped: Hydra's ``.hydra/`` records,
-``multirun.yaml``, the log files, and the manifests (whose digests cover the time columns).
+``multirun.yaml``, the log files, the manifests (whose digests cover the time columns), the
+shared-work cache and the time table (``timing.csv``).
 Exit status 0 when every compared file agrees, 1 otherwise, so a restructure or a refactor
 can be checked with one command::
 
@@ -26,9 +27,10 @@ import pandas as pd
 #: Columns that describe the run's circumstances, not its results.
 CIRCUMSTANCE_COLUMNS = ("wall_time_s", "config_hash")
 #: Path parts and file names that record the machine, the paths or the attempt (and the
-#: shared-work cache, which holds no result of its own and exists only when it was on).
+#: shared-work cache, which holds no result of its own and exists only when it was on, and
+#: the time table, which holds only how long things took).
 SKIPPED_PARTS = ("logs", ".hydra", "cache")
-SKIPPED_NAMES = ("multirun.yaml", "manifest.json")
+SKIPPED_NAMES = ("multirun.yaml", "manifest.json", "timing.csv")
 
 
 def is_circumstance(column: str) -> bool:
