@@ -158,3 +158,16 @@ def test_two_workers_wanting_one_part_at_once_compute_it_once(tmp_path):
     assert sorted(s.hits for s in stores) == [0, 1]
     assert all(np.array_equal(v, np.arange(3.0)) for v in values)
     assert not list(tmp_path.rglob("*.tmp"))
+
+
+def test_compare_sets_the_cache_and_the_time_table_aside(tmp_path):
+    from shiv.experiments.compare import compare
+
+    for name, seconds in (("on", 1.0), ("off", 2.0)):
+        out = tmp_path / name
+        (out / "sweeps").mkdir(parents=True)
+        (out / "sweeps" / "results.csv").write_text("cost\n1.0\n")
+        pd.DataFrame({"stage": ["a"], "run_s": [seconds]}).to_csv(out / "timing.csv")
+    (tmp_path / "on" / "cache" / "ab").mkdir(parents=True)
+    (tmp_path / "on" / "cache" / "ab" / "ab-start.pkl").write_bytes(b"x")
+    assert compare(tmp_path / "on", tmp_path / "off").agree
