@@ -36,7 +36,7 @@ hydra:
     chdir: false
     config:
       override_dirname:
-        exclude_keys: [method, seed]  # already in the folder's path
+        exclude_keys: [method, seed, cache_dir]  # method and seed: already in the path; cache_dir: no part of a result
   help:
     app_name: shiv-run
     template: |-
