@@ -33,12 +33,21 @@ def _run_dir(cwd: Path) -> Path:
     return found
 
 
+def _default_sigint() -> None:
+    """In the child: Ctrl-C's default disposition, which a suite started in the background of
+    a non-interactive shell would otherwise pass on as 'ignored' (Python then installs no
+    KeyboardInterrupt handler and the run never sees the interrupt)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt_after(args: list[str], cwd: Path, rows: int) -> tuple[int, str]:
     """Start ``shiv-run args`` in ``cwd``, send SIGINT once results.csv has ``rows`` rows;
     return the exit code and everything printed after the interrupt."""
     out, err = cwd / "stdout.txt", cwd / "stderr.txt"
     with out.open("w") as o, err.open("w") as e:
-        proc = subprocess.Popen([str(SHIV_RUN), *args], cwd=cwd, stdout=o, stderr=e)
+        proc = subprocess.Popen(
+            [str(SHIV_RUN), *args], cwd=cwd, stdout=o, stderr=e, preexec_fn=_default_sigint
+        )
         deadline = time.monotonic() + 600
         while time.monotonic() < deadline and proc.poll() is None:
             csvs = list((cwd / "outputs").glob("runs/*/*/seed*/results.csv"))
