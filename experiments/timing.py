@@ -89,13 +89,19 @@ def log_wall_seconds(log: Path) -> float:
     return max(0.0, log.stat().st_mtime - started)
 
 
+#: Stages whose runs are a sweep directory's ``method=random`` runs (a random control shares
+#: its directory with the sweep or ablation it is matched to), and the ablations' stages.
+RANDOM_KINDS = ("random", "ablation_random")
+ABLATION_KINDS = ("ablation", "ablation_random")
+
+
 def stages_of(out: Path) -> pd.DataFrame:
     """The stages of the reproduction in ``out``: ``logs/stages.csv`` or, without it, the
     sweep directories below ``out/sweeps`` and their logs."""
     recorded = out / "logs" / STAGES_FILE
     if recorded.is_file():
         stages = pd.read_csv(recorded).drop_duplicates("stage", keep="last")
-        stages.loc[stages["kind"] == "ablation", "artifact"] = "ablations"
+        stages.loc[stages["kind"].isin(ABLATION_KINDS), "artifact"] = "ablations"
         return stages[["stage", "artifact", "kind", "sweep_dir", "wall_s"]]
     rows = []
     for label in sorted(p for p in (out / "sweeps").glob("*") if p.is_dir()):
@@ -104,6 +110,8 @@ def stages_of(out: Path) -> pd.DataFrame:
                 for ablation in sorted(p for p in sweep_dir.iterdir() if p.is_dir()):
                     name = f"ablation:{ablation.name}"
                     rows.append((name, "ablations", "ablation", ablation))
+                    if (ablation / "random").is_dir():
+                        rows.append((f"{name}+random", "ablations", "ablation_random", ablation))
                 continue
             rows.append((sweep_dir.name, sweep_dir.name, "main", sweep_dir))
             if (sweep_dir / "random").is_dir():
@@ -119,7 +127,7 @@ def stages_of(out: Path) -> pd.DataFrame:
 def _stage_runs(runs: pd.DataFrame, kind: str, shared_with_random: bool) -> pd.DataFrame:
     """The runs of a stage in its sweep directory: the random control's are the
     ``method=random`` runs of a sweep that has one, the main stage's the others."""
-    if kind == "random":
+    if kind in RANDOM_KINDS:
         return runs[runs["method"] == "random"]
     if shared_with_random:
         return runs[runs["method"] != "random"]
@@ -148,7 +156,7 @@ def timing_table(out: str | Path) -> pd.DataFrame:
     stages = stages_of(out)
     if stages.empty:
         raise ValueError(f"{out} holds no sweep of a reproduction (no {out / 'sweeps'})")
-    with_random = set(stages.loc[stages["kind"] == "random", "sweep_dir"].astype(str))
+    with_random = set(stages.loc[stages["kind"].isin(RANDOM_KINDS), "sweep_dir"].astype(str))
     cache: dict[str, pd.DataFrame] = {}
     rows, per_stage = [], []
     for stage in stages.itertuples(index=False):

@@ -89,3 +89,23 @@ def test_an_older_reproduction_gets_its_stages_from_directories_and_logs(reprodu
 def test_a_directory_without_sweeps_is_one_line(tmp_path, capsys):
     assert main([str(tmp_path), "--no-write"]) == 2
     assert "no sweep" in capsys.readouterr().err
+
+
+def test_an_ablations_random_control_is_its_own_stage_and_no_run_counts_twice(reproduction):
+    out, sweep, ablation = reproduction
+    _fake_run(ablation / "random" / "seed0", "random", 3.0, {"rollout": 1.0})
+    (out / "logs").mkdir()
+    pd.DataFrame(
+        [
+            ("fig5_needle", "fig5_needle", "main", str(sweep), 30.0),
+            ("fig5_needle+random", "fig5_needle", "random", str(sweep), 8.0),
+            ("ablation:needle_x", "fig5_needle", "ablation", str(ablation), 7.0),
+            ("ablation:needle_x+random", "fig5_needle", "ablation_random", str(ablation), 4.0),
+        ],
+        columns=["stage", "artifact", "kind", "sweep_dir", "wall_s"],
+    ).to_csv(out / "logs" / "stages.csv", index=False)
+    table = timing_table(out)
+    assert _row(table, "ablation:needle_x")["runs"] == 1
+    control = _row(table, "ablation:needle_x+random")
+    assert control["runs"] == 1 and control["artifact"] == "ablations"
+    assert _row(table, "all", "all")["runs"] == 5
