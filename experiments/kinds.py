@@ -73,3 +73,15 @@ class ArtifactKind(ABC):
     def ablation_cells(self, default: pd.Series, ablated: pd.Series) -> str:
         """The ablation table's last three cells (headline, final performance, labels) for
         the default's and the ablation's numbers, ``|``-separated and closed."""
+
+
+class MarkdownTableKind(ArtifactKind):
+    """A kind whose artifact is a Markdown table (``<name>.md``), shown inline in its REPORT
+    section rather than linked as an image."""
+
+    def figure(self, entry: Artifact) -> str:
+        return f"{entry.name}.md"
+
+    def report_figure(self, entry: Artifact, out_dir: Path) -> str:
+        table = out_dir / self.figure(entry)
+        return table.read_text().strip() if table.is_file() else "(table not produced)"

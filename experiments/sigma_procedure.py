@@ -29,7 +29,7 @@ from omegaconf import OmegaConf
 from shiv.app.tune import GRID_FILE
 from shiv.atomic import write_csv_atomic, write_text_atomic
 from shiv.experiments.io import load_results
-from shiv.experiments.kinds import ArtifactKind
+from shiv.experiments.kinds import MarkdownTableKind
 from shiv.experiments.registry import BY_NAME, NAN, Artifact, Quantity, swept_values
 from shiv.tuning import TABLE_COLUMNS
 
@@ -324,15 +324,8 @@ def procedure_sentences(grid: pd.DataFrame) -> str:
     return "\n\n".join(sentences)
 
 
-class SigmaProcedureKind(ArtifactKind):
+class SigmaProcedureKind(MarkdownTableKind):
     """The paper's grid search for sigma and sigma_r, per domain, beside the paper's values."""
-
-    def figure(self, entry: Artifact) -> str:
-        return f"{entry.name}.md"
-
-    def report_figure(self, entry: Artifact, out_dir: Path) -> str:
-        table = out_dir / self.figure(entry)
-        return table.read_text().strip() if table.is_file() else "(table not produced)"
 
     def aggregate(
         self, entry: Artifact, results_dir: Path, out_dir: Path, skip_unfinished: bool

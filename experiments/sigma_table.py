@@ -15,7 +15,7 @@ import pandas as pd
 
 from shiv.atomic import write_csv_atomic, write_text_atomic
 from shiv.experiments.io import load_results
-from shiv.experiments.kinds import ArtifactKind
+from shiv.experiments.kinds import MarkdownTableKind
 from shiv.experiments.measures import (
     N_BOOT,
     bootstrap_mean,
@@ -301,15 +301,8 @@ def table1_sentence(rows: pd.DataFrame, results: pd.DataFrame | None) -> str:
     )
 
 
-class SigmaTableKind(ArtifactKind):
+class SigmaTableKind(MarkdownTableKind):
     """Table I: SHIV's final performance and labels per bandwidth sigma."""
-
-    def figure(self, entry: Artifact) -> str:
-        return f"{entry.name}.md"
-
-    def report_figure(self, entry: Artifact, out_dir: Path) -> str:
-        table = out_dir / self.figure(entry)
-        return table.read_text().strip() if table.is_file() else "(table not produced)"
 
     def aggregate(
         self, entry: Artifact, results_dir: Path, out_dir: Path, skip_unfinished: bool
