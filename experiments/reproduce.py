@@ -431,6 +431,16 @@ def stage_row(plan: SweepPlan, wall_s: float, code: int) -> dict[str, object]:
     }
 
 
+def earlier_stages(path: Path) -> list[dict[str, object]]:
+    """The rows of ``logs/stages.csv`` that earlier invocations wrote (none if it is missing
+    or unreadable): a resumed reproduction keeps them, so its time table counts every
+    attempt's wall time, not the last one's."""
+    try:
+        return pd.read_csv(path).to_dict("records")
+    except (OSError, ValueError):
+        return []
+
+
 def write_stages(stages: list[dict[str, object]], path: Path) -> None:
     """The stages launched so far and their wall times (``logs/stages.csv``)."""
     write_csv_atomic(pd.DataFrame(stages), path)
@@ -516,7 +526,8 @@ def _reproduce_locked(
 ) -> int:
     env = sweep_env(launcher)
     started = time.perf_counter()
-    stages: list[dict[str, object]] = []
+    stages = earlier_stages(out / "logs" / STAGES_FILE)
+    running: tuple[SweepPlan, float] | None = None
     done: dict[str, Path] = {}
     ablation_dirs: dict[str, Path] = {}
     failed: list[str] = []
@@ -539,6 +550,7 @@ def _reproduce_locked(
                     continue
                 bar.set_stage(plan.name)
                 t0 = time.perf_counter()
+                running = plan, t0
                 log_name = plan.name.replace(":", "_")
                 code = run_sweep(plan, out / "logs" / f"{log_name}.log", env)
                 finished = bar.refresh()
@@ -548,6 +560,7 @@ def _reproduce_locked(
                     f"reproduce: {plan.name} {status} in {wall_s:.0f} s; "
                     f"{finished}/{total} runs finished"
                 )
+                running = None
                 stages.append(stage_row(plan, wall_s, code))
                 write_stages(stages, out / "logs" / STAGES_FILE)
                 if code != 0:
@@ -557,6 +570,10 @@ def _reproduce_locked(
                 elif plan.kind == "ablation":
                     ablation_dirs[plan.name.removeprefix("ablation:")] = plan.sweep_dir
     except KeyboardInterrupt:
+        if running is not None:
+            plan, t0 = running
+            stages.append(stage_row(plan, time.perf_counter() - t0, 130))
+            write_stages(stages, out / "logs" / STAGES_FILE)
         print(
             "reproduce: interrupted; finished runs are kept, run the same command to resume",
             file=sys.stderr,

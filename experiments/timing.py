@@ -5,11 +5,13 @@ sweep, its random control, an ablation) and every artifact: the runs, their seco
 (``run_s``), the stage's wall seconds (``wall_s``), and the share of the runs' seconds spent
 in roll-outs, the supervisor, policy fits, selector fits and scores, the audit and the
 evaluation episodes (results.csv's ``time_*`` columns; ``other`` is the rest: D0, C_sup,
-building the domain, pictures). A run's seconds are from its job directory's start
-(Hydra's ``.hydra`` record) to its manifest, written last: one process's elapsed time, its
+building the domain, pictures). A run's seconds are the ones its log records on finishing
+(else its job directory's start, Hydra's ``.hydra`` record, to its manifest, written last):
+one process's elapsed time, its
 CPU time on one core when the machine is not oversubscribed (under load it includes the
 waits for a core). The stages' wall seconds are ``logs/stages.csv`` (written by the
-reproduction); an older reproduction without it gets them from its sweep logs (the last
+reproduction, a row per stage and invocation, so a resumed reproduction adds up every
+attempt's time on a stage); an older reproduction without it gets them from its sweep logs (the last
 attempt's start line to the log's last write). Writes ``<out>/timing.csv`` and prints the
 table.
 """
@@ -48,10 +50,31 @@ COLUMNS = (
     "share_other",
 )
 _ATTEMPT = re.compile(r"^=== attempt started (\d{4}-\d\d-\d\d \d\d:\d\d:\d\d)", re.MULTILINE)
+#: A run's log (``shiv.app.run``'s Hydra job log) and its line on finishing.
+RUN_LOG = "shiv-run.log"
+_FINISHED = re.compile(r"run finished in ([0-9.]+) s")
+
+
+def logged_run_seconds(run_dir: Path) -> float:
+    """The seconds the run's own log gives (its last ``run finished in <s> s`` line in
+    ``shiv-run.log``), NaN without one."""
+    try:
+        found = _FINISHED.findall((run_dir / RUN_LOG).read_text(errors="replace"))
+    except OSError:
+        return float("nan")
+    return float(found[-1]) if found else float("nan")
 
 
 def run_seconds(run_dir: Path) -> float:
-    """A finished run's seconds: its ``.hydra`` record (the job's start) to its manifest."""
+    """A finished run's seconds: what its log says, else its ``.hydra`` record (the job's
+    start) to its manifest.
+
+    The log comes first because a resumed sweep rewrites the ``.hydra`` record of every
+    run it finds finished, which would make those runs take no time at all; a run resumed
+    from a checkpoint counts its last attempt only.
+    """
+    if (seconds := logged_run_seconds(run_dir)) == seconds:
+        return seconds
     start = run_dir / ".hydra" / "config.yaml"
     end = run_dir / "manifest.json"
     if not (start.is_file() and end.is_file()):
@@ -100,7 +123,10 @@ def stages_of(out: Path) -> pd.DataFrame:
     sweep directories below ``out/sweeps`` and their logs."""
     recorded = out / "logs" / STAGES_FILE
     if recorded.is_file():
-        stages = pd.read_csv(recorded).drop_duplicates("stage", keep="last")
+        attempts = pd.read_csv(recorded)
+        stages = attempts.drop_duplicates("stage", keep="last").set_index("stage")
+        stages["wall_s"] = attempts.groupby("stage")["wall_s"].sum()
+        stages = stages.reset_index()
         stages.loc[stages["kind"].isin(ABLATION_KINDS), "artifact"] = "ablations"
         return stages[["stage", "artifact", "kind", "sweep_dir", "wall_s"]]
     rows = []

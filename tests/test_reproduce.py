@@ -801,3 +801,28 @@ def test_reusing_a_finished_run_leaves_its_results_untouched_and_marks_it(tmp_pa
     assert (tmp_path / REUSED_FILE).is_file()
     pd.testing.assert_frame_equal(again, pd.read_csv(tmp_path / "results.csv"))
     assert again["cost"].tolist() == first["cost"].tolist()
+
+
+def test_a_resumed_reproduction_keeps_the_stage_times_of_earlier_invocations(tmp_path, monkeypatch):
+    """An interrupted stage records the time it ran, and the next invocation adds its rows to
+    the earlier ones, so the time table counts every attempt (``logs/stages.csv``)."""
+    from shiv.experiments import reproduce as rep
+    from shiv.experiments.timing import STAGES_FILE
+
+    plans = [
+        p for p in plan_all(["fig5_needle"], "quick", tmp_path, "joblib", None, []) if p.ablation
+    ][:2]
+    out = tmp_path / "out"
+
+    def interrupted(plan, log, env):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(rep, "run_sweep", interrupted)
+    assert rep._reproduce_locked(plans, out, tmp_path, "quick", "joblib", 6, False) == 130
+    first = pd.read_csv(out / "logs" / STAGES_FILE)
+    assert list(first["stage"]) == [plans[0].name] and list(first["exit_code"]) == [130]
+    monkeypatch.setattr(rep, "run_sweep", lambda plan, log, env: 1)
+    rep._reproduce_locked(plans, out, tmp_path, "quick", "joblib", 6, False)
+    both = pd.read_csv(out / "logs" / STAGES_FILE)
+    assert list(both["stage"]) == [plans[0].name, plans[0].name]
+    assert list(both["exit_code"]) == [130, 1]

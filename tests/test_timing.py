@@ -8,7 +8,7 @@ import time
 import pandas as pd
 import pytest
 
-from shiv.experiments.timing import PHASES, main, timing_table
+from shiv.experiments.timing import PHASES, main, run_seconds, timing_table
 
 
 def _fake_run(run_dir, method, seconds, phases):
@@ -109,3 +109,34 @@ def test_an_ablations_random_control_is_its_own_stage_and_no_run_counts_twice(re
     control = _row(table, "ablation:needle_x+random")
     assert control["runs"] == 1 and control["artifact"] == "ablations"
     assert _row(table, "all", "all")["runs"] == 5
+
+
+def test_a_run_reused_by_a_resumed_sweep_keeps_the_seconds_its_log_gives(reproduction):
+    """A resumed sweep rewrites the ``.hydra`` record of a finished run after its manifest;
+    its seconds are then the ones its log recorded on finishing, not zero."""
+    out, sweep, _ = reproduction
+    run_dir = sweep / "dagger" / "seed0"
+    (run_dir / "shiv-run.log").write_text(
+        "[t][shiv.app.run][INFO] - run finished in 35.5 s; results in x\n"
+        "[t][shiv.app.run][INFO] - x already holds a finished run of this config\n"
+    )
+    later = time.time()
+    os.utime(run_dir / ".hydra" / "config.yaml", (later, later))
+    assert run_seconds(run_dir) == pytest.approx(35.5)
+    assert run_seconds(sweep / "shiv" / "seed0") == pytest.approx(6.0, abs=0.01)
+
+
+def test_a_stage_run_in_several_invocations_sums_their_wall_seconds(reproduction):
+    out, sweep, _ = reproduction
+    (out / "logs").mkdir()
+    pd.DataFrame(
+        [
+            ("fig5_needle", "fig5_needle", "main", str(sweep), 30.0, 130),
+            ("fig5_needle", "fig5_needle", "main", str(sweep), 12.0, 0),
+            ("fig5_needle+random", "fig5_needle", "random", str(sweep), 8.0, 0),
+        ],
+        columns=["stage", "artifact", "kind", "sweep_dir", "wall_s", "exit_code"],
+    ).to_csv(out / "logs" / "stages.csv", index=False)
+    table = timing_table(out)
+    assert _row(table, "fig5_needle")["wall_s"] == pytest.approx(42.0)
+    assert _row(table, "all", "all")["wall_s"] == pytest.approx(50.0)
