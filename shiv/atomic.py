@@ -24,8 +24,16 @@ def _umask() -> int:
     return mask
 
 
-def write_atomic(path: Path, write: Callable[[IO], None], binary: bool = False) -> Path:
-    """Call ``write(handle)`` on a temporary file beside ``path``, then rename it to ``path``."""
+def write_atomic(
+    path: Path, write: Callable[[IO], None], binary: bool = False, durable: bool = True
+) -> Path:
+    """Call ``write(handle)`` on a temporary file beside ``path``, then rename it to ``path``.
+
+    ``durable`` flushes the file to the disk before the rename (``fsync``), so even a power
+    cut leaves the old file or the new one; without it the rename is still atomic for every
+    process, but a crash of the machine may leave a truncated file, which suits a file its
+    reader can do without (the learner's checkpoint).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -33,7 +41,8 @@ def write_atomic(path: Path, write: Callable[[IO], None], binary: bool = False) 
         with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as f:
             write(f)
             f.flush()
-            os.fsync(f.fileno())
+            if durable:
+                os.fsync(f.fileno())
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:

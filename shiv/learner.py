@@ -571,20 +571,31 @@ def check_policy_fits_controls(estimator: Any, env: Any) -> None:
 
 
 def _save_checkpoint(path: str | Path, progress: _Progress) -> None:
+    """Write the checkpoint atomically but without ``fsync``: at paper scale a driving
+    checkpoint holds D's features (hundreds of MB), and flushing each to the disk took a
+    tenth of a run. A crash of the machine may then leave it truncated, and
+    :func:`_load_checkpoint` starts the run afresh from such a file."""
     write_atomic(
         Path(path),
         lambda handle: pickle.dump(progress, handle, protocol=pickle.HIGHEST_PROTOCOL),
         binary=True,
+        durable=False,
     )
 
 
 def _load_checkpoint(path: str | Path, fingerprint: str) -> _Progress | None:
-    """The progress saved at ``path``; None if there is no file; an error if it is another run's."""
+    """The progress saved at ``path``; None if there is no file, or only a truncated one (a
+    crash of the machine while it was written: the run starts afresh, with a warning); an
+    error if it is another run's."""
     path = Path(path)
     if not path.is_file():
         return None
-    with path.open("rb") as handle:
-        progress = pickle.load(handle)
+    try:
+        with path.open("rb") as handle:
+            progress = pickle.load(handle)
+    except (EOFError, pickle.UnpicklingError) as err:
+        log.warning("checkpoint %s is unreadable (%s); starting the run afresh", path, err)
+        return None
     if not isinstance(progress, _Progress) or progress.version != CHECKPOINT_VERSION:
         raise ValueError(f"checkpoint {path} is not a learner checkpoint of this version")
     if progress.fingerprint != fingerprint:

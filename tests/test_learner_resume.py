@@ -118,6 +118,22 @@ def test_a_finished_checkpoint_returns_its_results_without_work(tmp_path):
     assert learner.policy_.predict(X0).shape == (len(X0), 6)
 
 
+def test_a_truncated_checkpoint_starts_the_run_afresh(tmp_path, caplog):
+    """The checkpoint is written without fsync, so a crash of the machine may truncate it:
+    the run then starts from iteration 0, with a warning, and ends as an uninterrupted one."""
+    full, _, _ = learn(needle_random)
+    checkpoint = tmp_path / "learner.pkl"
+    with pytest.raises(Interrupt):
+        learn(needle_random, checkpoint, stop_after=1)
+    data = checkpoint.read_bytes()
+    checkpoint.write_bytes(data[: len(data) // 2])
+    seen: list[int] = []
+    resumed, _, _ = learn(needle_random, checkpoint, seen=seen)
+    assert seen == list(range(len(full)))
+    assert "unreadable" in caplog.text
+    np.testing.assert_equal(values(resumed), values(full))
+
+
 def test_a_checkpoint_of_other_settings_is_refused(tmp_path):
     env = PointReachEnv()
     X0, U0 = collect_demonstrations(env, 1, 10, 0)
