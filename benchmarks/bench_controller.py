@@ -4,14 +4,16 @@ Two changes made a paper-scale driving run faster with the same results, and thi
 times each against what it replaced, side by side in one process, interleaved round by
 round:
 
-1. **The controller.** ``LinearSVC.predict`` on one state spends most of its time checking
-   the input; :func:`shiv.rollout.policy_controller` does predict's arithmetic itself. One
-   700-frame roll-out of the paper's policy (``LinearSVC(C=0.01)`` fitted on a
-   demonstration) with ``predict`` per state and with the controller; the two roll-outs are
+1. **The controller.** ``predict`` on one state spends most of its time checking the
+   input; :func:`shiv.rollout.policy_controller` does predict's arithmetic itself. One
+   700-frame driving roll-out of the paper's policy (``LinearSVC(C=0.01)`` fitted on a
+   demonstration) and 20 needle roll-outs of ``KernelRidge(kernel="rbf")`` fitted on 20
+   demonstrations, each with ``predict`` per state and with the controller; the two are
    checked to give the same controls and cost.
 2. **The checkpoint.** The learner's checkpoint written atomically with ``fsync`` (before)
    and without (after), for D of ``--states`` driving states (paper scale: 700 per
-   iteration, up to 4,200 for DAgger).
+   iteration, up to 4,200 for DAgger), in ``--dir`` (default: here; a memory file system
+   such as ``/tmp`` has no disk to wait for).
 
 Figures are the median over ``--rounds`` of CPU seconds (``time.process_time``) for the
 roll-out and wall seconds for the checkpoint (``fsync`` waits for the disk, not the CPU).
@@ -30,11 +32,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+from sklearn.kernel_ridge import KernelRidge
 from sklearn.svm import LinearSVC
 
 from shiv import collect_demonstrations
 from shiv.atomic import write_atomic
 from shiv.domains.driving import DrivingEnv
+from shiv.domains.needle import NeedleEnv
 from shiv.rollout import policy_controller, rollout
 
 
@@ -43,25 +47,30 @@ def predict_controller(policy):
     return lambda obs: policy.predict(np.asarray(obs, dtype=np.float64)[None, :])[0]
 
 
-def time_rollouts(env, policy, horizon: int, rounds: int) -> dict[str, list[float]]:
+def time_rollouts(
+    env, policy, horizon: int, rounds: int, repeat: int = 1
+) -> dict[str, list[float]]:
     seconds: dict[str, list[float]] = {"predict": [], "controller": []}
     outcomes = {}
     for _ in range(rounds):
         for name, make in (("predict", predict_controller), ("controller", policy_controller)):
             start = time.process_time()
-            trajectory = rollout(env, make(policy), horizon, seed=5000)
+            for _ in range(repeat):
+                trajectory = rollout(env, make(policy), horizon, seed=5000)
             seconds[name].append(time.process_time() - start)
-            outcomes[name] = (trajectory.cost, [int(c) for c in trajectory.controls])
+            outcomes[name] = (trajectory.cost, np.asarray(trajectory.controls).tolist())
     if outcomes["predict"] != outcomes["controller"]:
         raise SystemExit("the two controllers drove differently: the change is not exact")
     return seconds
 
 
-def time_checkpoints(n_states: int, n_features: int, rounds: int) -> dict[str, list[float]]:
+def time_checkpoints(
+    n_states: int, n_features: int, rounds: int, directory: str
+) -> dict[str, list[float]]:
     rng = np.random.default_rng(0)
     payload = {"X": rng.normal(size=(n_states, n_features)), "U": rng.integers(0, 5, n_states)}
     seconds: dict[str, list[float]] = {"fsync": [], "no fsync": []}
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory(dir=directory) as tmp:
         path = Path(tmp) / "checkpoint.pkl"
         for _ in range(rounds):
             for name, durable in (("fsync", True), ("no fsync", False)):
@@ -89,6 +98,9 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--horizon", type=int, default=700, help="frames of the roll-out")
     parser.add_argument("--states", type=int, default=2100, help="states in the checkpoint")
+    parser.add_argument(
+        "--dir", default=".", help="where the checkpoints go (the disk the runs write to)"
+    )
     args = parser.parse_args()
     env = DrivingEnv(trial_seed=5000)
     X0, U0 = collect_demonstrations(env, 1, 300, 5000)
@@ -98,9 +110,17 @@ def main() -> None:
         time_rollouts(env, policy, args.horizon, args.rounds),
         "CPU s",
     )
+    needle = NeedleEnv(trial_seed=5000)
+    X0, U0 = collect_demonstrations(needle, 20, needle.horizon, 5000)
+    ridge = KernelRidge(kernel="rbf").fit(X0, U0)
+    report(
+        f"20 needle roll-outs of {needle.horizon} steps, KernelRidge on {len(X0)} states",
+        time_rollouts(needle, ridge, needle.horizon, args.rounds, repeat=20),
+        "CPU s",
+    )
     report(
         f"one checkpoint of {args.states} driving states",
-        time_checkpoints(args.states, X0.shape[1], args.rounds),
+        time_checkpoints(args.states, X0.shape[1], args.rounds, args.dir),
         "wall s",
     )
 

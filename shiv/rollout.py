@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 from scipy import sparse
+from sklearn.kernel_ridge import KernelRidge
 from sklearn.linear_model import LogisticRegression
 from sklearn.svm import LinearSVC
 
@@ -70,13 +71,16 @@ def policy_controller(policy: Any) -> Callable[[np.ndarray], Any]:
     """Wrap a fitted scikit-learn estimator as a controller of one state at a time.
 
     For the linear classifiers of :data:`LINEAR_CLASSIFIERS` (the driving domain's policy)
-    the controller does scikit-learn's arithmetic itself: the same product, sum and
-    comparison on the same arrays, so the same control, without the input validation that
-    costs about twenty times the product for a single state (most of a driving roll-out's
-    policy time). Any other estimator is called through ``predict``.
+    and for ``KernelRidge(kernel="rbf")`` (the needle's and grasping's) the controller does
+    scikit-learn's arithmetic itself: the same operations in the same order on the same
+    arrays, so the same control, without the input validation that costs many times the
+    arithmetic for a single state (a needle run spent 60 % of its time in ``predict``).
+    Any other estimator is called through ``predict``.
     """
     if type(policy) in LINEAR_CLASSIFIERS and not sparse.issparse(policy.coef_):
         return _linear_controller(policy.coef_.T, policy.intercept_, policy.classes_)
+    if (act := _rbf_kernel_ridge_controller(policy)) is not None:
+        return act
 
     def act(obs: np.ndarray) -> Any:
         return policy.predict(np.asarray(obs, dtype=np.float64)[None, :])[0]
@@ -97,5 +101,45 @@ def _linear_controller(
         scores = x @ coef_t + intercept
         index = int(scores[0, 0] > 0) if binary else int(np.argmax(scores[0]))
         return classes[index]
+
+    return act
+
+
+def _rbf_kernel_ridge_controller(policy: Any) -> Callable[[np.ndarray], Any] | None:
+    """``KernelRidge.predict`` with the RBF kernel for one state, or None for another model.
+
+    It computes what ``predict`` does: ``rbf_kernel``'s squared distances as
+    ``euclidean_distances`` forms them (``-2 x X_fit^T``, plus the squared norms of x and of
+    the fitted rows, clipped at 0), times ``-gamma``, exponentiated, then ``K @ dual_coef_``
+    by ``np.dot``; the fitted rows' norms are computed once. Before it is used it must give
+    ``predict``'s values bit for bit on a few fitted states and their neighbours, so a
+    scikit-learn release that orders these operations otherwise gets ``predict`` instead.
+    """
+    if type(policy) is not KernelRidge or policy.kernel != "rbf" or policy.kernel_params:
+        return None
+    X_fit, dual = policy.X_fit_, policy.dual_coef_
+    if sparse.issparse(X_fit) or X_fit.dtype != np.float64:
+        return None
+    gamma = 1.0 / X_fit.shape[1] if policy.gamma is None else policy.gamma
+    fit_norms = np.einsum("ij,ij->i", X_fit, X_fit)[np.newaxis, :]
+
+    def values(x: np.ndarray) -> np.ndarray:
+        K = -2 * (x @ X_fit.T)
+        K += np.einsum("ij,ij->i", x, x)[:, np.newaxis]
+        K += fit_norms
+        np.maximum(K, 0, out=K)
+        K *= -gamma
+        np.exp(K, out=K)
+        return np.dot(K, dual)
+
+    probes = np.concatenate([X_fit[:4], X_fit[:4] + 0.1, X_fit[:4] * 1.5 - 0.3])
+    if not all(np.array_equal(values(p[None, :]), policy.predict(p[None, :])) for p in probes):
+        return None
+
+    def act(obs: np.ndarray) -> Any:
+        x = np.asarray(obs, dtype=np.float64)[None, :]
+        if not np.isfinite(x).all():
+            raise ValueError("the state's features contain NaN or infinity")
+        return values(x)[0]
 
     return act

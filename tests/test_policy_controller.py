@@ -65,3 +65,40 @@ def test_other_estimators_are_called_through_predict():
     policy = KernelRidge(kernel="rbf").fit(X, y.astype(float))
     act = policy_controller(policy)
     assert [act(s) for s in states[:20]] == [policy.predict(s[None, :])[0] for s in states[:20]]
+
+
+@pytest.mark.parametrize("gamma", [None, 0.05, 2.0])
+@pytest.mark.parametrize("targets", [1, 3])
+def test_an_rbf_kernel_ridges_controls_are_its_predictions_bit_for_bit(gamma, targets):
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(400, 12))
+    y = rng.normal(size=(400, targets)) if targets > 1 else rng.normal(size=400)
+    policy = KernelRidge(kernel="rbf", gamma=gamma, alpha=0.5).fit(X, y)
+    act = policy_controller(policy)
+    states = np.concatenate([rng.normal(size=(300, 12)), X[:50], 4 * rng.normal(size=(50, 12))])
+    for state in states:
+        np.testing.assert_array_equal(act(state), policy.predict(state[None, :])[0])
+
+
+def test_the_kernel_ridge_shortcut_is_taken_only_where_it_applies(monkeypatch):
+    """The shortcut does not call predict per state; other kernels do."""
+    X, y, states = _data(2)
+    rbf = KernelRidge(kernel="rbf").fit(X, y.astype(float))
+    laplacian = KernelRidge(kernel="laplacian").fit(X, y.astype(float))
+    act_rbf, act_laplacian = policy_controller(rbf), policy_controller(laplacian)
+    calls = []
+    monkeypatch.setattr(KernelRidge, "predict", lambda self, X: calls.append(1) or [0.0])
+    act_rbf(states[0])
+    assert calls == []
+    act_laplacian(states[0])
+    assert calls == [1]
+
+
+def test_a_scikit_learn_that_computes_otherwise_gets_predict(monkeypatch):
+    """If predict's values differ from the shortcut's on the probe states, predict is used."""
+    X, y, states = _data(2)
+    policy = KernelRidge(kernel="rbf").fit(X, y.astype(float))
+    original = KernelRidge.predict
+    monkeypatch.setattr(KernelRidge, "predict", lambda self, X: original(self, X) + 1e-12)
+    act = policy_controller(policy)
+    assert act(states[0]) == policy.predict(states[0][None, :])[0]
