@@ -36,6 +36,14 @@ def reproduction(tmp_path):
     return tmp_path, sweep, ablation
 
 
+def _write_stages(out, rows, exit_code=False):
+    """``logs/stages.csv`` as the reproduction writes it: (stage, artifact, kind, sweep_dir,
+    wall_s[, exit_code]) per row."""
+    (out / "logs").mkdir()
+    columns = ["stage", "artifact", "kind", "sweep_dir", "wall_s"] + ["exit_code"] * exit_code
+    pd.DataFrame(rows, columns=columns).to_csv(out / "logs" / "stages.csv", index=False)
+
+
 def _row(table, stage, artifact=None):
     rows = table[table["stage"] == stage]
     if artifact is not None:
@@ -46,15 +54,14 @@ def _row(table, stage, artifact=None):
 
 def test_stages_recorded_by_the_reproduction_split_runs_and_phases(reproduction):
     out, sweep, ablation = reproduction
-    (out / "logs").mkdir()
-    pd.DataFrame(
+    _write_stages(
+        out,
         [
             ("fig5_needle", "fig5_needle", "main", str(sweep), 30.0),
             ("fig5_needle+random", "fig5_needle", "random", str(sweep), 8.0),
             ("ablation:needle_x", "fig5_needle", "ablation", str(ablation), 7.0),
         ],
-        columns=["stage", "artifact", "kind", "sweep_dir", "wall_s"],
-    ).to_csv(out / "logs" / "stages.csv", index=False)
+    )
     table = timing_table(out)
     main_stage = _row(table, "fig5_needle")
     assert main_stage["runs"] == 2 and main_stage["run_s"] == pytest.approx(16.0, abs=0.01)
@@ -94,16 +101,15 @@ def test_a_directory_without_sweeps_is_one_line(tmp_path, capsys):
 def test_an_ablations_random_control_is_its_own_stage_and_no_run_counts_twice(reproduction):
     out, sweep, ablation = reproduction
     _fake_run(ablation / "random" / "seed0", "random", 3.0, {"rollout": 1.0})
-    (out / "logs").mkdir()
-    pd.DataFrame(
+    _write_stages(
+        out,
         [
             ("fig5_needle", "fig5_needle", "main", str(sweep), 30.0),
             ("fig5_needle+random", "fig5_needle", "random", str(sweep), 8.0),
             ("ablation:needle_x", "fig5_needle", "ablation", str(ablation), 7.0),
             ("ablation:needle_x+random", "fig5_needle", "ablation_random", str(ablation), 4.0),
         ],
-        columns=["stage", "artifact", "kind", "sweep_dir", "wall_s"],
-    ).to_csv(out / "logs" / "stages.csv", index=False)
+    )
     table = timing_table(out)
     assert _row(table, "ablation:needle_x")["runs"] == 1
     control = _row(table, "ablation:needle_x+random")
@@ -128,15 +134,15 @@ def test_a_run_reused_by_a_resumed_sweep_keeps_the_seconds_its_log_gives(reprodu
 
 def test_a_stage_run_in_several_invocations_sums_their_wall_seconds(reproduction):
     out, sweep, _ = reproduction
-    (out / "logs").mkdir()
-    pd.DataFrame(
+    _write_stages(
+        out,
         [
             ("fig5_needle", "fig5_needle", "main", str(sweep), 30.0, 130),
             ("fig5_needle", "fig5_needle", "main", str(sweep), 12.0, 0),
             ("fig5_needle+random", "fig5_needle", "random", str(sweep), 8.0, 0),
         ],
-        columns=["stage", "artifact", "kind", "sweep_dir", "wall_s", "exit_code"],
-    ).to_csv(out / "logs" / "stages.csv", index=False)
+        exit_code=True,
+    )
     table = timing_table(out)
     assert _row(table, "fig5_needle")["wall_s"] == pytest.approx(42.0)
     assert _row(table, "all", "all")["wall_s"] == pytest.approx(50.0)
