@@ -36,11 +36,11 @@ def reproduction(tmp_path):
     return tmp_path, sweep, ablation
 
 
-def _write_stages(out, rows, exit_code=False):
+def _write_stages(out, rows):
     """``logs/stages.csv`` as the reproduction writes it: (stage, artifact, kind, sweep_dir,
-    wall_s[, exit_code]) per row."""
+    wall_s[, exit_code]) per row; the columns are as many as the rows' fields."""
     (out / "logs").mkdir()
-    columns = ["stage", "artifact", "kind", "sweep_dir", "wall_s"] + ["exit_code"] * exit_code
+    columns = ["stage", "artifact", "kind", "sweep_dir", "wall_s", "exit_code"][: len(rows[0])]
     pd.DataFrame(rows, columns=columns).to_csv(out / "logs" / "stages.csv", index=False)
 
 
@@ -141,7 +141,6 @@ def test_a_stage_run_in_several_invocations_sums_their_wall_seconds(reproduction
             ("fig5_needle", "fig5_needle", "main", str(sweep), 12.0, 0),
             ("fig5_needle+random", "fig5_needle", "random", str(sweep), 8.0, 0),
         ],
-        exit_code=True,
     )
     table = timing_table(out)
     assert _row(table, "fig5_needle")["wall_s"] == pytest.approx(42.0)
