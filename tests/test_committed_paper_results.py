@@ -1,0 +1,56 @@
+"""The committed paper-scale results (``docs/paper-results/``) are in the form the code writes now.
+
+They come from one run of ``make reproduce-paper`` at paper scale, hours on 2 cores, so no test
+regenerates them; these tests catch the other way they go stale: the code gains a column, a
+unit or an artifact and the committed files still have the old shape.
+"""
+
+from __future__ import annotations
+
+import typing
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from shiv.experiments.registry import ARTIFACTS, Unit
+from shiv.experiments.summary import COLUMNS
+
+RESULTS = Path(__file__).resolve().parents[1] / "docs" / "paper-results"
+
+
+@pytest.fixture(scope="module")
+def summary() -> pd.DataFrame:
+    return pd.read_csv(RESULTS / "summary.csv", keep_default_na=False, na_values=[""])
+
+
+def test_summary_has_the_columns_the_code_writes(summary: pd.DataFrame) -> None:
+    assert list(summary.columns) == COLUMNS
+
+
+def test_summary_is_paper_scale(summary: pd.DataFrame) -> None:
+    assert set(summary["scale"]) == {"paper"}
+
+
+def test_summary_covers_every_artifact_of_the_registry(summary: pd.DataFrame) -> None:
+    assert list(dict.fromkeys(summary["artifact"])) == [entry.name for entry in ARTIFACTS]
+
+
+def test_summary_units_are_the_units_the_code_knows(summary: pd.DataFrame) -> None:
+    assert set(summary["unit"]) <= set(typing.get_args(Unit))
+
+
+def test_every_artifact_has_a_measured_value(summary: pd.DataFrame) -> None:
+    """No artifact's sweep failed or was skipped: each has at least one measured quantity."""
+    measured = summary.dropna(subset=["ours"]).groupby("artifact").size()
+    assert sorted(measured.index) == sorted(entry.name for entry in ARTIFACTS)
+
+
+def test_report_opens_with_findings_and_ablations_have_their_controls() -> None:
+    report = (RESULTS / "REPORT.md").read_text()
+    headings = [line for line in report.splitlines() if line.startswith("## ")]
+    assert headings[0] == "## Findings"
+    ablations = pd.read_csv(RESULTS / "ablations.csv")
+    assert {"shiv_minus_random", "random_ci_low", "random_ci_high", "random_verdict"} <= set(
+        ablations.columns
+    )
