@@ -51,9 +51,10 @@ def write_atomic(
     return path
 
 
-def write_csv_atomic(frame: pd.DataFrame, path: Path) -> Path:
-    """Write ``frame`` to ``path`` atomically (see the module docstring)."""
-    return write_atomic(path, lambda handle: frame.to_csv(handle, index=False))
+def write_csv_atomic(frame: pd.DataFrame, path: Path, durable: bool = True) -> Path:
+    """Write ``frame`` to ``path`` atomically (see the module docstring and
+    :func:`write_atomic` for ``durable``)."""
+    return write_atomic(path, lambda handle: frame.to_csv(handle, index=False), durable=durable)
 
 
 def write_text_atomic(text: str, path: Path) -> Path:

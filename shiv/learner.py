@@ -279,19 +279,25 @@ class OnlineLearner:
         *,
         on_iteration: Callable[[IterationResult], None] | None = None,
         checkpoint: str | Path | None = None,
+        checkpoint_every_s: float = 0.0,
     ) -> list[IterationResult]:
         """Learn from the demonstrations (X0, U0); one result per iteration 0..iterations.
 
         ``on_iteration(result)`` is called as soon as each iteration computed by this call
         is complete (after the checkpoint, if any, is written), e.g. to save it durably.
-        ``checkpoint`` is a file: after every iteration what is needed to continue (D, the
+        ``checkpoint`` is a file: after an iteration what is needed to continue (D, the
         fitted selector, the results so far, the supervisor's query count) is pickled there
         atomically; if it exists when ``learn`` starts, learning continues after its last
         iteration, with results equal to an uninterrupted run's, and the earlier results
         are returned first (``on_iteration`` is not called again for them). A checkpoint
         written by other settings or another D0 is refused; it is a pickle, so load only
-        your own.
+        your own. ``checkpoint_every_s``: the checkpoint is written after the first
+        iteration that ends at least this many seconds after the last one was written (or
+        learning started); 0 writes it after every iteration. Pickling D every iteration
+        cost a quarter of a paper-scale driving run and a third of a needle run, most of it
+        for runs shorter than a minute, which a stop would simply run again.
         """
+        check_real(checkpoint_every_s, "checkpoint_every_s", low=0.0, closed="left")
         self._check_settings()
         supervisor = self.supervisor if self.supervisor is not None else Supervisor(self.env)
         fingerprint = self._fingerprint(X0, U0)
@@ -313,6 +319,7 @@ class OnlineLearner:
             disable=None if self.progress else True,
             leave=False,
         )
+        saved_at = time.perf_counter()
         while not progress.finished:
             k = len(progress.results)
             result, progress.finished = self._iteration(k, progress.rounds, supervisor)
@@ -320,8 +327,10 @@ class OnlineLearner:
             if not self.keep_trajectories and k > 0:
                 progress.results[-2].trajectory = None
             progress.queries = supervisor.queries
-            if checkpoint is not None:
+            due = time.perf_counter() - saved_at >= checkpoint_every_s
+            if checkpoint is not None and due:
                 _save_checkpoint(checkpoint, progress)
+                saved_at = time.perf_counter()
             if on_iteration is not None:
                 on_iteration(result)
             bar.set_postfix(cost=f"{result.cost:.3g}", labeled=result.states_labeled)

@@ -56,7 +56,7 @@ def needle_budget_audit_eval():
     return env, KernelRidge(kernel="rbf"), ByDistance(), (2, 30), 30, 4, settings
 
 
-def learn(make, checkpoint=None, stop_after=None, seen=None):
+def learn(make, checkpoint=None, stop_after=None, seen=None, every_s=0.0):
     env, estimator, selector, demos, horizon, iterations, *settings = make()
     X0, U0 = collect_demonstrations(env, *demos, 5000)
     learner = OnlineLearner(
@@ -76,7 +76,9 @@ def learn(make, checkpoint=None, stop_after=None, seen=None):
         if result.iteration == stop_after:
             raise Interrupt
 
-    history = learner.learn(X0, U0, on_iteration=on_iteration, checkpoint=checkpoint)
+    history = learner.learn(
+        X0, U0, on_iteration=on_iteration, checkpoint=checkpoint, checkpoint_every_s=every_s
+    )
     return history, learner, X0
 
 
@@ -116,6 +118,27 @@ def test_a_finished_checkpoint_returns_its_results_without_work(tmp_path):
     assert seen == []
     np.testing.assert_equal(values(again), values(first))
     assert learner.policy_.predict(X0).shape == (len(X0), 6)
+
+
+@pytest.mark.parametrize("every_s, saves", [(0.0, 5), (1e9, 0)])
+def test_checkpoints_are_written_at_most_once_per_interval(every_s, saves, tmp_path, monkeypatch):
+    """0 writes one after each of the 5 iterations; an interval longer than the run, none:
+    a stop then costs the run's iterations so far, not its results."""
+    import shiv.learner
+
+    written = []
+    save = shiv.learner._save_checkpoint
+    monkeypatch.setattr(shiv.learner, "_save_checkpoint", lambda *a: written.append(save(*a)))
+    full, _, _ = learn(needle_random)
+    checkpoint = tmp_path / "learner.pkl"
+    history, _, _ = learn(needle_random, checkpoint, every_s=every_s)
+    assert len(written) == saves and checkpoint.exists() == (saves > 0)
+    np.testing.assert_equal(values(history), values(full))
+
+
+def test_a_negative_checkpoint_interval_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="checkpoint_every_s"):
+        learn(needle_random, tmp_path / "learner.pkl", every_s=-1.0)
 
 
 def test_a_truncated_checkpoint_starts_the_run_afresh(tmp_path, caplog):

@@ -62,7 +62,9 @@ def _interrupt_after(args: list[str], cwd: Path, rows: int) -> tuple[int, str]:
     return rc, after
 
 
-def _resume_and_compare(args: list[str], tmp_path: Path, rows: int) -> None:
+def _resume_and_compare(
+    args: list[str], tmp_path: Path, rows: int, *, checkpointed: bool = True
+) -> None:
     interrupted = tmp_path / "interrupted"
     interrupted.mkdir()
     rc, printed = _interrupt_after(args, interrupted, rows)
@@ -73,10 +75,10 @@ def _resume_and_compare(args: list[str], tmp_path: Path, rows: int) -> None:
     run_dir = _run_dir(interrupted)
     partial = pd.read_csv(run_dir / "results.csv")
     assert len(partial) >= rows and not (run_dir / MANIFEST_FILE).exists()
-    assert list(run_dir.glob(f"{CHECKPOINT_PREFIX}*.pkl"))
+    assert bool(list(run_dir.glob(f"{CHECKPOINT_PREFIX}*.pkl"))) == checkpointed
     resumed = subprocess.run([str(SHIV_RUN), *args], cwd=interrupted, capture_output=True)
     assert resumed.returncode == 0, resumed.stderr.decode()[-2000:]
-    assert "resuming" in (resumed.stdout + resumed.stderr).decode()
+    assert ("resuming" in (resumed.stdout + resumed.stderr).decode()) == checkpointed
     assert _run_dir(interrupted) == run_dir
     assert not list(run_dir.glob(f"{CHECKPOINT_PREFIX}*.pkl"))
     fingerprint = pd.read_csv(run_dir / "results.csv")["config_hash"].iloc[0]
@@ -90,14 +92,22 @@ def _resume_and_compare(args: list[str], tmp_path: Path, rows: int) -> None:
     pd.testing.assert_frame_equal(_values(resumed_results), _values(uninterrupted))
 
 
+NEEDLE = ["domain=needle", "scale=quick", "iterations=8", "progress=false", "pictures=false"]
+
+
 def test_needle_run_interrupted_after_two_iterations_resumes_to_equal_results(tmp_path):
-    args = ["domain=needle", "scale=quick", "iterations=8", "progress=false", "pictures=false"]
-    _resume_and_compare(args, tmp_path, rows=2)
+    _resume_and_compare([*NEEDLE, "checkpoint_every_s=0"], tmp_path, rows=2)
+
+
+def test_a_run_stopped_before_its_first_checkpoint_runs_again_to_equal_results(tmp_path):
+    """With the default interval a short run writes no checkpoint: the same command runs it
+    again from the start, and its partial results.csv is replaced, not appended to."""
+    _resume_and_compare(NEEDLE, tmp_path, rows=2, checkpointed=False)
 
 
 @pytest.mark.slow
 def test_driving_run_interrupted_after_two_iterations_resumes_to_equal_results(tmp_path):
-    args = ["domain=driving", "method=shiv", "scale=quick"]
+    args = ["domain=driving", "method=shiv", "scale=quick", "checkpoint_every_s=0"]
     _resume_and_compare(args, tmp_path, rows=2)
 
 
@@ -136,6 +146,7 @@ def test_prepare_run_dir_leaves_no_manifest_and_only_this_configs_checkpoint(tmp
         ("eval_episodes=0", "eval_episodes=0"),
         ("eval_episodes=-2", "eval_episodes=-2"),
         ("eval_horizon=0", "eval_horizon=0"),
+        ("checkpoint_every_s=-1", "checkpoint_every_s=-1.0"),
     ],
 )
 def test_bad_evaluation_settings_fail_in_validation(compose_cfg, override, key):
@@ -152,6 +163,19 @@ def test_evaluation_settings_default_to_the_domains(compose_cfg):
     assert quick.eval_episodes == 2
     assert compose_cfg(["domain=needle", "scale=quick"]).eval_episodes == 1
     assert compose_cfg(["domain=needle"]).eval_episodes == 5
+
+
+def test_checkpoint_interval_is_bookkeeping_and_zero_when_a_person_labels(compose_cfg):
+    """The interval changes no result, so not the run's identity; a person's run checkpoints
+    after every iteration whatever it says."""
+    from shiv.app.run import checkpoint_interval
+
+    cfg = compose_cfg(["domain=driving"])
+    every = compose_cfg(["domain=driving", "checkpoint_every_s=0"])
+    assert cfg.checkpoint_every_s == 30.0 and checkpoint_interval(cfg) == 30.0
+    assert run_id(_root_=cfg) == run_id(_root_=every) and checkpoint_interval(every) == 0.0
+    person = compose_cfg(["domain=driving", "supervisor=human"])
+    assert checkpoint_interval(person) == 0.0
 
 
 def test_partial_results_are_never_taken_for_a_finished_run(tmp_path):

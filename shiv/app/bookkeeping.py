@@ -16,6 +16,7 @@ BOOKKEEPING = (
     "progress",
     "pictures",
     "resume",
+    "checkpoint_every_s",
     "sweep",
     "domain.quick",
     "scale.",

@@ -434,6 +434,10 @@ class RunConfig:
     progress: bool = True
     pictures: bool = True
     resume: bool = True
+    # Seconds of learning between the learner's checkpoints (0: after every iteration, each
+    # iteration's results.csv flushed to the disk, as with a person labelling); bookkeeping:
+    # results are the same either way.
+    checkpoint_every_s: float = 30.0
     output_dir: str = SI("${hydra:runtime.output_dir}")
     # The shared-work cache's directory (null: off); bookkeeping, like output_dir.
     cache_dir: str | None = None
@@ -684,6 +688,12 @@ def validate(cfg: DictConfig) -> None:
         "cache_dir",
         cfg.get("cache_dir"),
         "null (no cache) or a directory path",
+    )
+    _require(
+        isinstance(cfg.checkpoint_every_s, (int, float)) and 0 <= cfg.checkpoint_every_s < math.inf,
+        "checkpoint_every_s",
+        cfg.checkpoint_every_s,
+        "a number of seconds >= 0 (0: a checkpoint after every iteration)",
     )
     _require(
         isinstance(cfg.eval_episodes, int) and cfg.eval_episodes >= 1,

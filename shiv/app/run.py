@@ -96,8 +96,9 @@ def run(
     """Run one experiment described by ``cfg``; return (and save) its per-iteration results.
 
     Each finished iteration is in ``results.csv`` at once and the learner's checkpoint
-    beside it, so an interrupted run (Ctrl-C: :class:`RunInterrupted`) continues from its
-    next iteration when called again with the same config and directory; the manifest,
+    beside it every ``checkpoint_every_s`` seconds, so an interrupted run (Ctrl-C:
+    :class:`RunInterrupted`) continues after its last checkpoint (or from the start, if it
+    had none) when called again with the same config and directory; the manifest,
     written last, marks it finished. With ``supervisor=human`` (or ``demonstrator=human``) a
     person labels in a window; ``person`` stands in for them (tests:
     :class:`shiv.human.person.ScriptedPerson`).
@@ -129,8 +130,8 @@ def run(
 
 
 class RunInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a run: ``finished`` iterations are in ``out``'s results.csv and
-    checkpoint, and the same config and directory continue from the next one."""
+    """Ctrl-C during a run: ``finished`` iterations are in ``out``'s results.csv, and the
+    same config and directory continue after the last checkpoint (or from the start)."""
 
     def __init__(self, out: Path, finished: int) -> None:
         super().__init__(f"interrupted after {finished} finished iterations in {out}")
@@ -195,14 +196,27 @@ def supervisor_eval_cost(cfg: DictConfig, env: ShivEnv) -> float:
 
 class DurableResults:
     """``on_iteration`` of the learner: results.csv rewritten atomically after each
-    iteration, so a run stopped at any moment keeps every iteration it finished.
+    iteration, so a run stopped at any moment keeps every iteration it finished. They are
+    flushed to the disk (``fsync``) only with ``flush``, as when a person labels: it took a
+    tenth of a paper-scale run, and after a crash of the machine a scripted run starts
+    afresh anyway (its checkpoint is not flushed); the finished run's results.csv always is.
 
     Resumed, the rows of the iterations finished before come first, from the partial
     results.csv of the same config (the learner does not report them again).
     """
 
-    def __init__(self, cfg: DictConfig, env: ShivEnv, out: Path, facts: RunFacts, fp: str):
+    def __init__(
+        self,
+        cfg: DictConfig,
+        env: ShivEnv,
+        out: Path,
+        facts: RunFacts,
+        fp: str,
+        *,
+        flush: bool = True,
+    ):
         self.cfg, self.env, self.path, self.facts, self.fp = cfg, env, out / RESULTS_FILE, facts, fp
+        self.flush = flush
         self.history: list[IterationResult] = []
         self.earlier = self._earlier_rows()
 
@@ -229,7 +243,7 @@ class DurableResults:
 
     def __call__(self, result: IterationResult) -> None:
         self.history.append(result)
-        write_csv_atomic(self.frame(), self.path)
+        write_csv_atomic(self.frame(), self.path, durable=self.flush)
 
 
 def learn_online(
@@ -284,9 +298,12 @@ def learn_online(
             shared=None if shared is compute_here else shared,
             **evaluation_settings(cfg),
         )
-        durable = DurableResults(cfg, env, out, facts, fingerprint)
+        every_s = checkpoint_interval(cfg)
+        durable = DurableResults(cfg, env, out, facts, fingerprint, flush=every_s == 0)
         try:
-            history = learner.learn(X0, U0, on_iteration=durable, checkpoint=checkpoint)
+            history = learner.learn(
+                X0, U0, on_iteration=durable, checkpoint=checkpoint, checkpoint_every_s=every_s
+            )
         except KeyboardInterrupt:
             raise RunInterrupted(out, durable.finished) from None
     finally:
@@ -316,6 +333,14 @@ def draw_best_effort(out: Path, *draws: Callable[[], object]) -> None:
             draw()
         except Exception as err:  # pictures are optional, results are not
             log.warning("%s: a picture could not be written (%s: %s)", out, type(err).__name__, err)
+
+
+def checkpoint_interval(cfg: DictConfig) -> float:
+    """Seconds of learning between checkpoints: ``checkpoint_every_s``, but 0 (after every
+    iteration, results.csv flushed too) when a person labels or demonstrates: their time
+    is not for running again."""
+    person = human_supervisor(cfg) or cfg.get("demonstrator", "scripted") == "human"
+    return 0.0 if person else float(cfg.checkpoint_every_s)
 
 
 def human_supervisor(cfg: DictConfig) -> bool:
