@@ -19,8 +19,10 @@ job subdirectories named after the swept values, and a run that finds a ``result
 its own config hash there returns it without recomputing (:mod:`shiv.app.run_identity`).
 Results are written atomically as a run's last step and aggregation reads nothing else, so a
 killed reproduction leaves only finished runs behind, and re-running the same command
-computes just the missing ones and writes the same artifacts. Runs of another scale or seed
-count go to another directory, so they are never mixed into an aggregate.
+computes just the missing ones and writes the same artifacts. A stage whose every run is
+finished is not launched at all (:mod:`shiv.experiments.finished_stages` makes each job's
+check here, without the launcher's second a job). Runs of another scale or seed count go to
+another directory, so they are never mixed into an aggregate.
 
 Anything after the options is passed to every ``shiv-run`` call, e.g. launcher settings::
 
@@ -49,6 +51,7 @@ from shiv.app.memory import prefer_small_pages
 from shiv.atomic import write_csv_atomic
 from shiv.experiments.ablations import ABLATIONS, Ablation, ablation_table, write_ablation_table
 from shiv.experiments.artifacts import aggregate, kind_of
+from shiv.experiments.finished_stages import skip_if_finished
 from shiv.experiments.progress import SweepProgress
 from shiv.experiments.registry import NAMES, compose_sweep, expand, jobs
 from shiv.experiments.report import write_report
@@ -552,9 +555,12 @@ def _reproduce_locked(
                 t0 = time.perf_counter()
                 running = plan, t0
                 log_name = plan.name.replace(":", "_")
-                code = run_sweep(plan, out / "logs" / f"{log_name}.log", env)
+                if skip_if_finished(plan.sweep_dir, plan.overrides, plan.jobs):
+                    code, status = 0, "already finished, not launched"
+                else:
+                    code = run_sweep(plan, out / "logs" / f"{log_name}.log", env)
+                    status = "done" if code == 0 else f"FAILED (exit {code})"
                 finished = bar.refresh()
-                status = "done" if code == 0 else f"FAILED (exit {code})"
                 wall_s = time.perf_counter() - t0
                 bar.write(
                     f"reproduce: {plan.name} {status} in {wall_s:.0f} s; "

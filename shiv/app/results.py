@@ -123,10 +123,19 @@ CHOSEN_COLUMNS = ("sigma_chosen", "sigma_r_chosen")
 
 
 def iteration_rows(
-    cfg: DictConfig, env: Any, history: Sequence[Any], facts: RunFacts, fingerprint: str
+    cfg: DictConfig,
+    env: Any,
+    history: Sequence[Any],
+    facts: RunFacts,
+    fingerprint: str,
+    params: Mapping[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
-    """One results.csv row per :class:`shiv.learner.IterationResult` of a learning run."""
-    params = parameter_columns(cfg)
+    """One results.csv row per :class:`shiv.learner.IterationResult` of a learning run.
+
+    ``params``: :func:`parameter_columns` of ``cfg`` if the caller has them (resolving the
+    config takes tens of milliseconds, and results.csv is rewritten after every iteration).
+    """
+    params = parameter_columns(cfg) if params is None else params
     labelling_before = np.concatenate([[0.0], np.cumsum([h.labelling_s for h in history])])
     return [
         {

@@ -30,6 +30,7 @@ from shiv.app.results import (
     RUN_PICTURE,
     RunFacts,
     iteration_rows,
+    parameter_columns,
     plot_run,
 )
 from shiv.app.run_identity import (
@@ -217,6 +218,7 @@ class DurableResults:
     ):
         self.cfg, self.env, self.path, self.facts, self.fp = cfg, env, out / RESULTS_FILE, facts, fp
         self.flush = flush
+        self.params = parameter_columns(cfg)
         self.history: list[IterationResult] = []
         self.earlier = self._earlier_rows()
 
@@ -234,7 +236,8 @@ class DurableResults:
         return len(self.frame())
 
     def frame(self) -> pd.DataFrame:
-        new = pd.DataFrame(iteration_rows(self.cfg, self.env, self.history, self.facts, self.fp))
+        rows = iteration_rows(self.cfg, self.env, self.history, self.facts, self.fp, self.params)
+        new = pd.DataFrame(rows)
         if self.earlier.empty or new.empty:
             return new if self.earlier.empty else self.earlier
         earlier = self.earlier[self.earlier["iteration"] < new["iteration"].min()]
