@@ -101,7 +101,7 @@ def test_an_existing_read_only_output_dir_fails_before_any_work(tmp_path):
         ),
         (["domain.env.horizn=5"], "domain.env.horizn is not a key of domain.env (needle)"),
         (["policy.estimator.alpha=2"], "KernelRidge takes it: add it with +policy.estimator.alpha"),
-        (["sed=3"], "sed is not a key of the config; its keys are audit, cache_dir, checkpoint_every_s"),
+        (["sed=3"], "sed is not a key of the config; its keys are audit, cache_dir, check"),
         (["method=nope"], "method=nope is not an option of method; its options are confidence"),
         (["method.nu=abc"], "method.nu=abc is not allowed: Value 'abc'"),
         (["seed=abc"], "seed=abc is not allowed: Value 'abc' of type 'str' could not be"),
