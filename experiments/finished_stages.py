@@ -28,6 +28,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from shiv.app.config import register_configs
+from shiv.app.main import GROUP_DEFAULTS
 from shiv.app.run import resolve_matched_counts
 from shiv.app.run_identity import config_fingerprint, finished_results, mark_reused
 
@@ -37,7 +38,7 @@ log = logging.getLogger(__name__)
 #: The config groups a sweeper parameter may choose (``method=shiv``): a job's config is
 #: composed once per choice of them; its other parameters (``seed``, ``method.budget``) are
 #: set on a copy, as a command-line override sets a value.
-GROUPS = ("domain", "policy", "method", "scale", "sweep", "supervisor")
+GROUPS = tuple(GROUP_DEFAULTS)
 
 
 def job_overrides(overrides: Sequence[str], job: Mapping[str, str]) -> list[str]:
