@@ -4,14 +4,17 @@ SCALE ?= paper
 OUT ?= outputs/paper
 LAUNCHER ?= joblib
 ARGS ?=
+# pytest-xdist processes for the default suite (`auto`: one per core); files stay whole on one
+# process (--dist loadfile), so a module's fixtures are built once.
+TEST_WORKERS ?= 2
 
 .PHONY: install test test-slow test-lowest lint format bench reproduce-paper
 
 install:  ## install shiv and its development tools into the current environment
 	$(PYTHON) -m pip install -e ".[dev]"
 
-test:  ## the default test suite (slow tests excluded)
-	$(PYTHON) -m pytest -q
+test:  ## the default test suite (slow tests excluded), on $(TEST_WORKERS) processes
+	$(PYTHON) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 test-slow:  ## the long tests only
 	$(PYTHON) -m pytest -q -m slow
@@ -22,7 +25,7 @@ test-lowest:  ## the default suite on the lowest dependency releases pyproject.t
 	.venv-lowest/bin/python .ci/lowest_pins.py > .venv-lowest/constraints.txt
 	.venv-lowest/bin/pip install --quiet -c .venv-lowest/constraints.txt -e ".[dev]"
 	.venv-lowest/bin/pip list --format=freeze | grep -iE '^(numpy|scikit-learn|scipy|pandas|matplotlib|hydra-core|omegaconf|gymnasium|pymunk|opencv-python-headless)=='
-	.venv-lowest/bin/python -m pytest -q
+	.venv-lowest/bin/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 lint:  ## ruff lint and format check
 	$(PYTHON) -m ruff check .
