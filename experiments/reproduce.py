@@ -59,6 +59,7 @@ from shiv.experiments.summary import build_summary, write_summary
 from shiv.experiments.timing import (
     STAGES_FILE,
     format_timing,
+    log_wall_seconds,
     timing_table,
     write_timing,
 )
@@ -421,8 +422,14 @@ def cache_override(out: Path) -> str:
     return f"cache_dir='{(out / CACHE_DIR).resolve()}'"
 
 
-def stage_row(plan: SweepPlan, wall_s: float, code: int) -> dict[str, object]:
-    """One stage's line of :data:`STAGES_FILE`."""
+#: ``exit_code`` of an attempt whose process ended without recording its end (a machine or
+#: session that stopped, ``kill -9``): the next invocation finds its line still open.
+CUT = -9
+
+
+def stage_row(plan: SweepPlan, wall_s: float, code: int | None) -> dict[str, object]:
+    """One stage's line of :data:`STAGES_FILE`; ``code=None`` (wall NaN) marks an attempt
+    that has started and not yet ended."""
     return {
         "stage": plan.name,
         "artifact": plan.artifact,
@@ -430,23 +437,48 @@ def stage_row(plan: SweepPlan, wall_s: float, code: int) -> dict[str, object]:
         "sweep_dir": str(plan.sweep_dir),
         "runs": plan.n_runs,
         "wall_s": round(wall_s, 3),
-        "exit_code": code,
+        "exit_code": float("nan") if code is None else code,
     }
 
 
 def earlier_stages(path: Path) -> list[dict[str, object]]:
     """The rows of ``logs/stages.csv`` that earlier invocations wrote (none if it is missing
     or unreadable): a resumed reproduction keeps them, so its time table counts every
-    attempt's wall time, not the last one's."""
+    attempt's wall time, not the last one's.
+
+    A line still open (an attempt cut before it could record its end) is closed here, before
+    the stage's log gets a new attempt: its wall time is that log's last attempt, from its
+    start line to the log's last write, and its exit code :data:`CUT`.
+    """
     try:
-        return pd.read_csv(path).to_dict("records")
+        rows = pd.read_csv(path).to_dict("records")
     except (OSError, ValueError):
         return []
+    for row in rows:
+        if pd.isna(row.get("exit_code")):
+            log = path.parent / f"{str(row['stage']).replace(':', '_')}.log"
+            seconds = log_wall_seconds(log)
+            row["wall_s"] = round(seconds, 3) if seconds == seconds else 0.0
+            row["exit_code"] = CUT
+    return rows
+
+
+def record_end(stages: list[dict[str, object]], row: dict[str, object]) -> None:
+    """Put a stage's finished ``row`` in ``stages``: in place of its open line when the
+    attempt recorded one (it was launched), else at the end (found finished, not launched)."""
+    last = stages[-1] if stages else None
+    if last is not None and last["stage"] == row["stage"] and pd.isna(last["exit_code"]):
+        stages[-1] = row
+    else:
+        stages.append(row)
 
 
 def write_stages(stages: list[dict[str, object]], path: Path) -> None:
-    """The stages launched so far and their wall times (``logs/stages.csv``)."""
-    write_csv_atomic(pd.DataFrame(stages), path)
+    """The stages launched so far and their wall times (``logs/stages.csv``); an open
+    line's exit code is empty."""
+    frame = pd.DataFrame(stages)
+    frame["exit_code"] = frame["exit_code"].astype("Int64")
+    write_csv_atomic(frame, path)
 
 
 def print_timing(out: Path) -> None:
@@ -558,6 +590,8 @@ def _reproduce_locked(
                 if skip_if_finished(plan.sweep_dir, plan.overrides, plan.jobs):
                     code, status = 0, "already finished, not launched"
                 else:
+                    stages.append(stage_row(plan, float("nan"), None))
+                    write_stages(stages, out / "logs" / STAGES_FILE)
                     code = run_sweep(plan, out / "logs" / f"{log_name}.log", env)
                     status = "done" if code == 0 else f"FAILED (exit {code})"
                 finished = bar.refresh()
@@ -567,7 +601,7 @@ def _reproduce_locked(
                     f"{finished}/{total} runs finished"
                 )
                 running = None
-                stages.append(stage_row(plan, wall_s, code))
+                record_end(stages, stage_row(plan, wall_s, code))
                 write_stages(stages, out / "logs" / STAGES_FILE)
                 if code != 0:
                     failed.append(plan.name)
@@ -578,7 +612,7 @@ def _reproduce_locked(
     except KeyboardInterrupt:
         if running is not None:
             plan, t0 = running
-            stages.append(stage_row(plan, time.perf_counter() - t0, 130))
+            record_end(stages, stage_row(plan, time.perf_counter() - t0, 130))
             write_stages(stages, out / "logs" / STAGES_FILE)
         print(
             "reproduce: interrupted; finished runs are kept, run the same command to resume",

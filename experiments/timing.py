@@ -11,8 +11,10 @@ one process's elapsed time, its
 CPU time on one core when the machine is not oversubscribed (under load it includes the
 waits for a core). The stages' wall seconds are ``logs/stages.csv`` (written by the
 reproduction, a row per stage and invocation, so a resumed reproduction adds up every
-attempt's time on a stage); an older reproduction without it gets them from its sweep logs (the last
-attempt's start line to the log's last write). Writes ``<out>/timing.csv`` and prints the
+attempt's time on a stage; an attempt cut without a word, by ``kill -9`` or the machine's end,
+leaves its row open and the next invocation closes it from the stage's log, the attempt's start
+line to the log's last write); an older reproduction without it gets them from its sweep logs
+in the same way (the last attempt only). Writes ``<out>/timing.csv`` and prints the
 table.
 """
 

@@ -40,6 +40,7 @@ from shiv.experiments.measures import bootstrap_mean
 from shiv.experiments.registry import LEARNING_CURVES, NAMES
 from shiv.experiments.report import write_report
 from shiv.experiments.reproduce import (
+    CUT,
     QUICK_SEEDS,
     main,
     plan_all,
@@ -706,6 +707,10 @@ def resume_equals_uninterrupted(tmp_path: Path, args: list[str], n_runs: int) ->
     assert artifact_bytes(out) == artifact_bytes(reference)
     summary = pd.read_csv(out / "summary.csv")
     assert (summary["scale"] == "quick").all()
+    stages = pd.read_csv(out / "logs" / "stages.csv")
+    cut = stages[stages["exit_code"] == CUT]
+    assert len(cut) == 1 and cut["wall_s"].iloc[0] > 0, "the killed attempt's time was lost"
+    assert stages["exit_code"].notna().all()
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
@@ -826,3 +831,42 @@ def test_a_resumed_reproduction_keeps_the_stage_times_of_earlier_invocations(tmp
     both = pd.read_csv(out / "logs" / STAGES_FILE)
     assert list(both["stage"]) == [plans[0].name, plans[0].name]
     assert list(both["exit_code"]) == [130, 1]
+
+
+def test_a_stage_cut_without_a_word_is_timed_from_its_log_on_resuming(tmp_path, monkeypatch):
+    """A stage's line is written open before it launches; if its process dies unrecorded
+    (kill -9, the machine stops), the next invocation closes that line with the wall time of
+    the stage's log (its attempt's start line to its last write) and exit code CUT."""
+    import os
+    from datetime import datetime
+
+    from shiv.experiments import reproduce as rep
+    from shiv.experiments.timing import STAGES_FILE, timing_table
+
+    plans = [
+        p for p in plan_all(["fig5_needle"], "quick", tmp_path, "joblib", None, []) if p.ablation
+    ][:1]
+    out = tmp_path / "out"
+    started = datetime(2026, 12, 24, 10, 0, 0)
+
+    class Killed(BaseException):
+        """Stands for the end of the process: nothing after it runs."""
+
+    def killed(plan, log, env):
+        open_line = pd.read_csv(out / "logs" / STAGES_FILE)
+        assert list(open_line["stage"]) == [plan.name] and open_line["exit_code"].isna().all()
+        log.write_text(f"=== attempt started {started:%Y-%m-%d %H:%M:%S} (reproduction pid 1)\n")
+        os.utime(log, (started.timestamp() + 42, started.timestamp() + 42))
+        raise Killed
+
+    monkeypatch.setattr(rep, "run_sweep", killed)
+    with pytest.raises(Killed):
+        rep._reproduce_locked(plans, out, tmp_path, "quick", "joblib", 3, False)
+    monkeypatch.setattr(rep, "run_sweep", lambda plan, log, env: 1)
+    rep._reproduce_locked(plans, out, tmp_path, "quick", "joblib", 3, False)
+    rows = pd.read_csv(out / "logs" / STAGES_FILE)
+    assert list(rows["stage"]) == [plans[0].name] * 2
+    assert list(rows["exit_code"]) == [rep.CUT, 1]
+    assert rows["wall_s"].iloc[0] == 42.0
+    stage = timing_table(out).query("stage == @plans[0].name")
+    assert float(stage["wall_s"].iloc[0]) == pytest.approx(42.0 + rows["wall_s"].iloc[1])
