@@ -60,6 +60,7 @@ from shiv.experiments.timing import (
     STAGES_FILE,
     format_timing,
     log_wall_seconds,
+    stage_log,
     timing_table,
     write_timing,
 )
@@ -456,8 +457,7 @@ def earlier_stages(path: Path) -> list[dict[str, object]]:
         return []
     for row in rows:
         if pd.isna(row.get("exit_code")):
-            log = path.parent / f"{str(row['stage']).replace(':', '_')}.log"
-            seconds = log_wall_seconds(log)
+            seconds = log_wall_seconds(stage_log(path.parent, str(row["stage"])))
             row["wall_s"] = round(seconds, 3) if seconds == seconds else 0.0
             row["exit_code"] = CUT
     return rows
@@ -586,13 +586,12 @@ def _reproduce_locked(
                 bar.set_stage(plan.name)
                 t0 = time.perf_counter()
                 running = plan, t0
-                log_name = plan.name.replace(":", "_")
                 if skip_if_finished(plan.sweep_dir, plan.overrides, plan.jobs):
                     code, status = 0, "already finished, not launched"
                 else:
                     stages.append(stage_row(plan, float("nan"), None))
                     write_stages(stages, out / "logs" / STAGES_FILE)
-                    code = run_sweep(plan, out / "logs" / f"{log_name}.log", env)
+                    code = run_sweep(plan, stage_log(out / "logs", plan.name), env)
                     status = "done" if code == 0 else f"FAILED (exit {code})"
                 finished = bar.refresh()
                 wall_s = time.perf_counter() - t0
@@ -628,7 +627,7 @@ def _reproduce_locked(
             file=sys.stderr,
         )
         for name in failed:
-            log = out / "logs" / f"{name.replace(':', '_')}.log"
+            log = stage_log(out / "logs", name)
             print(f"reproduce: sweep {name} failed; see {log}", file=sys.stderr)
         return 1
     write_outputs(out, done, scale, ablation_dirs, failed)
@@ -639,7 +638,7 @@ def _reproduce_locked(
         file=sys.stderr,
     )
     for name in failed:
-        log = out / "logs" / f"{name.replace(':', '_')}.log"
+        log = stage_log(out / "logs", name)
         print(f"reproduce: sweep {name} failed; see {log}", file=sys.stderr)
     return 1 if failed else 0
 

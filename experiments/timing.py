@@ -101,6 +101,12 @@ def run_rows(sweep_dir: Path) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["run_dir", "method", "run_s", *PHASES])
 
 
+def stage_log(logs: Path, stage: str) -> Path:
+    """A stage's sweep log in the reproduction's ``logs`` folder (``:`` is no file-name
+    character everywhere, so ``ablation:x`` logs to ``ablation_x.log``)."""
+    return logs / f"{stage.replace(':', '_')}.log"
+
+
 def log_wall_seconds(log: Path) -> float:
     """A stage's wall seconds from its sweep log: the last attempt's start to the log's
     last write (NaN without a start line)."""
@@ -145,10 +151,7 @@ def stages_of(out: Path) -> pd.DataFrame:
             if (sweep_dir / "random").is_dir():
                 rows.append((f"{sweep_dir.name}+random", sweep_dir.name, "random", sweep_dir))
     frame = pd.DataFrame(rows, columns=["stage", "artifact", "kind", "sweep_dir"])
-    frame["wall_s"] = [
-        log_wall_seconds(out / "logs" / f"{stage.replace(':', '_')}.log")
-        for stage in frame["stage"]
-    ]
+    frame["wall_s"] = [log_wall_seconds(stage_log(out / "logs", stage)) for stage in frame["stage"]]
     return frame
 
 
