@@ -22,8 +22,9 @@ from pathlib import Path
 import pandas as pd
 from hydra import compose, initialize_config_module
 
-from shiv.app.config import register_configs, validate
+from shiv.app.config import register_configs
 from shiv.app.run import run
+from shiv.app.validation import validate
 
 #: (label, overrides): a development seed's paper-scale SHIV run in each domain it matters in.
 RUNS = (

@@ -18,8 +18,9 @@ import time
 import numpy as np
 from hydra import compose, initialize_config_module
 
-from shiv.app.config import register_configs, validate
+from shiv.app.config import register_configs
 from shiv.app.run import build_env, run
+from shiv.app.validation import validate
 
 PHASES = ["policy_fit", "rollout", "selector_fit", "selector_score", "supervisor"]
 

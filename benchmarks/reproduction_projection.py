@@ -17,9 +17,9 @@ from pathlib import Path
 
 import pandas as pd
 
+from shiv.experiments.pipeline.plan import plan_all
+from shiv.experiments.pipeline.timing import RANDOM_KINDS, run_rows
 from shiv.experiments.registry import ARTIFACTS
-from shiv.experiments.reproduce import plan_all
-from shiv.experiments.timing import RANDOM_KINDS, run_rows
 
 DOMAINS = ("driving", "grasping", "needle")
 #: Artifacts whose names do not say their domain.

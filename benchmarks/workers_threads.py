@@ -28,7 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from shiv.experiments.timing import run_rows
+from shiv.experiments.pipeline.timing import run_rows
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 DEFAULT_SLICE = (

@@ -30,7 +30,7 @@ hydra:
     new_folders:  # so that a refused config leaves no folder behind
       _target_: shiv.app.leftovers.RecordNewFolders
     sweep_summary:
-      _target_: shiv.experiments.callbacks.SweepSummary
+      _target_: shiv.experiments.pipeline.callbacks.SweepSummary
   job:
     name: shiv-run  # the log file's name, whatever module holds the entry point
     chdir: false

@@ -29,7 +29,7 @@ from hydra import compose, initialize_config_module
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import OmegaConf
 
-from shiv.app.config import FIG6_SELECTORS
+from shiv.app.query_selection import FIG6_SELECTORS
 
 #: How ``summary.csv`` states each quantity, and so how the report prints and compares it.
 Unit = Literal[
@@ -82,9 +82,9 @@ class Quantity:
 
 @dataclass(frozen=True)
 class Selector:
-    """A bar of Fig. 6: how it is labelled and the miss rate the paper reports (percent)."""
+    """A bar of Fig. 6: the miss rate the paper reports and its standard error (percent);
+    how it is named and drawn is :data:`shiv.experiments.artifacts.style.LOOKS`'."""
 
-    label: str
     paper_miss_rate: float
     paper_miss_rate_se: float
 
@@ -98,7 +98,7 @@ class Artifact:
     #: The REPORT section's heading.
     title: str
     #: A fact about where our setup differs from the authors'; ``{placeholders}`` are filled
-    #: from the runs' results (:func:`shiv.experiments.report.run_facts`).
+    #: from the runs' results (:func:`shiv.experiments.report.document.run_facts`).
     setup: str
     #: The title drawn on the figure (learning curves).
     figure_title: str = ""
@@ -136,14 +136,14 @@ class Artifact:
 #: are the application's :data:`shiv.app.config.FIG6_SELECTORS`. The peers' gates postdate
 #: the paper: their bars have no paper value (NaN).
 FIG6_PAPER: Mapping[str, Selector] = {
-    "confidence": Selector("Confidence", 59, 2),
-    "mmd": Selector("MMD", 45, 4),
-    "qbc": Selector("Query by committee", 40, 4),
-    "novelty": Selector("One-class SVM", 21, 1),
-    "shiv": Selector("SHIV", 15, 2),
-    "ensemble": Selector("Ensemble variance", NAN, NAN),
-    "safedagger": Selector("SafeDAgger classifier", NAN, NAN),
-    "knn": Selector("k-NN distance", NAN, NAN),
+    "confidence": Selector(59, 2),
+    "mmd": Selector(45, 4),
+    "qbc": Selector(40, 4),
+    "novelty": Selector(21, 1),
+    "shiv": Selector(15, 2),
+    "ensemble": Selector(NAN, NAN),
+    "safedagger": Selector(NAN, NAN),
+    "knn": Selector(NAN, NAN),
 }
 
 ARTIFACTS: tuple[Artifact, ...] = (

@@ -11,7 +11,7 @@ from omegaconf import OmegaConf
 
 from shiv.app.run_identity import write_manifest
 from shiv.atomic import write_csv_atomic
-from shiv.experiments.callbacks import SWEEP_SUMMARY, summarise_sweep, swept_keys
+from shiv.experiments.pipeline.callbacks import SWEEP_SUMMARY, summarise_sweep, swept_keys
 
 
 def job_subdirs(compose_cfg, sweeps: dict[str, list[str]], fixed: list[str]) -> list[str]:

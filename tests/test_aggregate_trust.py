@@ -6,9 +6,9 @@ import pandas as pd
 import pytest
 
 from shiv.app.run_identity import write_manifest
-from shiv.experiments.cli import main as aggregate_main
 from shiv.experiments.io import UnfinishedRunError, load_results
 from shiv.experiments.measures import can_normalise, pad_runs
+from shiv.experiments.pipeline.cli import main as aggregate_main
 
 
 def write_run(directory, method, seed, costs, ended_by="iterations"):
@@ -93,7 +93,7 @@ def test_shiv_aggregate_gives_one_line_for_bad_directories(sweep, tmp_path, caps
 
 
 def test_no_verdict_against_the_paper_below_paper_scale():
-    from shiv.experiments.wording import verdict
+    from shiv.experiments.report.wording import verdict
 
     row = {"quantity": "needle_query_reduction", "unit": "fraction", "paper": 67.0, "ours": 60.0}
     quick = pd.Series({**row, "ci_low": 50.0, "ci_high": 70.0, "scale": "quick"})
@@ -120,7 +120,7 @@ def test_cost_against_a_persons_seconds_is_drawn_when_a_person_labelled(tmp_path
 
 
 def test_report_warns_when_the_headline_lies_outside_its_interval(tmp_path):
-    from shiv.experiments.learning_curve import reduction_sentence
+    from shiv.experiments.artifacts.learning_curve import reduction_sentence
 
     csv = tmp_path / "fig5_needle_reduction.csv"
     pd.DataFrame(

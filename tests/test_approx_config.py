@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from shiv.app.config import ConfigError, validate
+from shiv.app.config import ConfigError
+from shiv.app.validation import validate
 
 
 def test_kernel_config_approx_is_validated(compose_cfg):

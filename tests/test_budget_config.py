@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from shiv.app.builders import make_selector
-from shiv.app.config import validate
+from shiv.app.validation import validate
 
 
 def test_a_budget_alone_sizes_the_random_control(compose_cfg):

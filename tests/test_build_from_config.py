@@ -24,7 +24,7 @@ from shiv import (
     SafetyClassifier,
 )
 from shiv.app.builders import build_env, build_policy, build_selector
-from shiv.app.config import validate
+from shiv.app.validation import validate
 from shiv.domains.base import ShivEnv
 from shiv.kernels import KernelEngine
 from shiv.seeding import derive_seed

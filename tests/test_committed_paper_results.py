@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 from shiv.experiments.registry import ARTIFACTS, Unit
-from shiv.experiments.summary import COLUMNS
+from shiv.experiments.report.summary import COLUMNS
 
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "paper-results"
 

@@ -8,7 +8,8 @@ import pytest
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ConfigKeyError, ValidationError
 
-from shiv.app.config import ConfigError, validate
+from shiv.app.config import ConfigError
+from shiv.app.validation import validate
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 

@@ -9,11 +9,11 @@ from pathlib import Path
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
-CSV = ROOT / "benchmarks" / "results" / "driving_supervisor_candidates.csv"
+CSV = ROOT / "studies" / "results" / "driving_supervisor_candidates.csv"
 
 
 def _calibration_module():
-    path = ROOT / "benchmarks" / "driving_supervisor_calibration.py"
+    path = ROOT / "studies" / "driving_supervisor_calibration.py"
     spec = importlib.util.spec_from_file_location("driving_supervisor_calibration", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

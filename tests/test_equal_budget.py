@@ -12,7 +12,7 @@ import pytest
 
 from shiv.app.run_identity import write_manifest
 from shiv.experiments.artifacts import aggregate, kind_of
-from shiv.experiments.equal_budget import (
+from shiv.experiments.artifacts.equal_budget import (
     against_random,
     budget_label,
     budget_points,
@@ -20,10 +20,10 @@ from shiv.experiments.equal_budget import (
     with_budget_performance,
 )
 from shiv.experiments.measures import can_normalise, normalisation_constants
+from shiv.experiments.pipeline.plan import QUICK_SEEDS, plan_all, plan_sweep
 from shiv.experiments.registry import ARTIFACTS, BY_NAME, NAMES, compose_sweep, jobs
-from shiv.experiments.reproduce import QUICK_SEEDS, plan_all, plan_sweep
-from shiv.experiments.summary import build_summary
-from shiv.experiments.wording import quantity_table
+from shiv.experiments.report.summary import build_summary
+from shiv.experiments.report.wording import quantity_table
 
 SELECTORS = ["random", "novelty", "shiv", "shiv_code_b", "qbc", "ensemble", "safedagger", "knn"]
 BUDGETS = ["0.05", "0.15", "0.4"]
@@ -191,7 +191,7 @@ def test_the_artifact_summary_and_report_from_saved_runs(tmp_path):
     assert "SHIV beats random" in table
     entry = BY_NAME["budget_needle"]
     results = pd.concat([pd.read_csv(p) for p in (tmp_path / "runs").rglob("results.csv")])
-    text = kind_of(entry).report_text(entry, rows.reset_index(), out, results, "")
+    text = kind_of(entry).report_text(entry, rows.reset_index(), out, results)
     assert "At 5 % of each roll-out, the best against random is SHIV, +0.233" in text
     assert "At 15 % of each roll-out, no selector is compared with random" in text
     assert "Beating random (interval above zero): SHIV." in text
@@ -208,7 +208,7 @@ def test_the_report_says_plainly_where_no_selector_beats_random(tmp_path):
     write_runs(tmp_path / "runs", frame)
     aggregate("budget_needle", tmp_path / "runs", tmp_path)
     entry = BY_NAME["budget_needle"]
-    text = kind_of(entry).report_text(entry, pd.DataFrame(), tmp_path, None, "")
+    text = kind_of(entry).report_text(entry, pd.DataFrame(), tmp_path, None)
     assert text.count("No selector beats random at this budget.") == 2
 
 

@@ -25,8 +25,8 @@ from shiv.app.config import (
     RUN_SUPPLIED,
     ConfigError,
     config_options,
-    validate,
 )
+from shiv.app.validation import validate
 from shiv.params import check_real, is_finite_number
 from shiv.selectors.base import QuerySelector, check_states, check_training_data
 
@@ -73,7 +73,7 @@ spread: 1.2
 @pytest.fixture
 def far_selector(tmp_path, monkeypatch):
     """A config directory holding only ``method/far.yaml``; its schema registered."""
-    monkeypatch.setattr(config, "METHOD_SCHEMAS", dict(config.METHOD_SCHEMAS))
+    monkeypatch.setitem(config.METHOD_SCHEMAS, "far", None)  # removed again after the test
     (tmp_path / "conf" / "method").mkdir(parents=True)
     (tmp_path / "conf" / "method" / "far.yaml").write_text(TINY_YAML)
     config.register_configs(method_dirs=[tmp_path / "conf" / "method"])
@@ -150,7 +150,7 @@ def test_every_selector_labels_each_of_its_flag_reasons(name):
 
 
 def test_the_query_selection_figure_reads_its_labels_from_the_classes():
-    from shiv.experiments.query_selection_figure import FLAG_LABELS
+    from shiv.experiments.artifacts.query_selection import FLAG_LABELS
 
     assert FLAG_LABELS["flag_outside_g_s"] == "outside g_s only"
     assert FLAG_LABELS["flag_disagree"] == "committee disagrees"
@@ -158,10 +158,11 @@ def test_the_query_selection_figure_reads_its_labels_from_the_classes():
 
 
 def test_fig6_lists_its_selectors_in_one_place(compose_cfg):
+    from shiv.app.query_selection import FIG6_SELECTORS
     from shiv.experiments.registry import BY_NAME
 
-    assert list(BY_NAME["fig6_query_selection"].selectors) == list(config.FIG6_SELECTORS)
-    assert list(compose_cfg([]).query_selection.methods) == list(config.FIG6_SELECTORS)
+    assert list(BY_NAME["fig6_query_selection"].selectors) == list(FIG6_SELECTORS)
+    assert list(compose_cfg([]).query_selection.methods) == list(FIG6_SELECTORS)
 
 
 @pytest.mark.parametrize("group", ["domain", "method", "policy", "scale", "sweep"])

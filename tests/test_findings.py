@@ -11,12 +11,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from shiv.experiments.ablations import COLUMNS as ABLATION_COLUMNS
-from shiv.experiments.findings import EQUAL_BUDGETS, findings_section
-from shiv.experiments.learning_curve import LEARNING_CURVE, audit_rows
+from shiv.experiments.artifacts.learning_curve import LEARNING_CURVE, audit_rows
 from shiv.experiments.registry import BY_NAME, LEARNING_CURVES, NAN, Quantity
-from shiv.experiments.report import write_report
-from shiv.experiments.summary import COLUMNS
+from shiv.experiments.report.ablations import COLUMNS as ABLATION_COLUMNS
+from shiv.experiments.report.document import write_report
+from shiv.experiments.report.findings import EQUAL_BUDGETS, findings_section
+from shiv.experiments.report.summary import COLUMNS
 
 DOMAIN_VALUES = {
     # quantity suffix -> (ours, ci_low, ci_high)

@@ -8,8 +8,9 @@ from pathlib import Path
 import pytest
 
 from shiv.app.run_identity import MANIFEST_FILE, REUSED_FILE
-from shiv.experiments.finished_stages import finished_stage_runs, job_overrides
-from shiv.experiments.reproduce import cache_override, main, plan_all
+from shiv.experiments.pipeline.driver import cache_override, main
+from shiv.experiments.pipeline.finished_stages import finished_stage_runs, job_overrides
+from shiv.experiments.pipeline.plan import plan_all
 
 ARGS = ["--scale", "quick", "--only", "fig5_needle", "--seeds", "1", "--no-ablations"]
 EXTRA = ["hydra.launcher.n_jobs=1"]

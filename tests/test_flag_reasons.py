@@ -9,7 +9,8 @@ import pytest
 from sklearn.kernel_ridge import KernelRidge
 from test_selectors import fig2_toy, separable
 
-from shiv.app.config import ConfigError, validate
+from shiv.app.config import ConfigError
+from shiv.app.validation import validate
 from shiv.selectors import (
     MMD,
     SHIV,

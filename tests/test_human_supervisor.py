@@ -13,9 +13,10 @@ import pytest
 from hydra import compose, initialize_config_module
 from hydra.core.global_hydra import GlobalHydra
 
-from shiv.app.config import ConfigError, register_configs, validate
+from shiv.app.config import ConfigError, register_configs
 from shiv.app.run import build_env, run
 from shiv.app.run_identity import MANIFEST_FILE
+from shiv.app.validation import validate
 from shiv.human import availability_problem
 from shiv.human.person import ScriptedPerson
 from shiv.human.store import LABELS_FILE, LabelStore, StoreMismatch

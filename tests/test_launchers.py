@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from shiv.experiments.reproduce import reproduce
+from shiv.experiments.pipeline.driver import reproduce
 
 
 def results_stats(root: Path) -> dict[Path, tuple[int, int]]:

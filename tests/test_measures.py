@@ -243,7 +243,7 @@ def test_fig6_rows_on_hand_built_roll_outs():
     no truly risky state, 3 of 10 flagged: no miss rate (left out of its mean), query rate
     30 %. Miss rate 42.5; query rate 30; random misses 100 - q in expectation, so the
     selector beats it by (50 - 25) and (90 - 60) points on tracks 0 and 1: 27.5."""
-    from shiv.experiments.query_selection_figure import fig6_rows
+    from shiv.experiments.artifacts.query_selection import fig6_rows
 
     tracks = [(10, 4, 5, 1), (20, 5, 2, 3), (10, 0, 3, 0)]
     frame = pd.DataFrame(
@@ -273,7 +273,7 @@ def test_fig6_equal_budget_rows_on_hand_built_roll_outs():
     nothing at any budget; a third track has no truly risky state (NaN at every budget) and
     counts neither for SHIV nor for random. Runs from before the budget columns give NaN."""
     from shiv.app.query_selection import BUDGETS, budget_column
-    from shiv.experiments.query_selection_figure import fig6_rows
+    from shiv.experiments.artifacts.query_selection import fig6_rows
 
     misses = [[100.0 - q for q in BUDGETS], [0.0] * len(BUDGETS), [np.nan] * len(BUDGETS)]
     frame = pd.DataFrame(

@@ -139,7 +139,7 @@ def test_a_trial_that_needs_no_labels_is_counted_and_kept_in_every_average():
 def test_grasping_reports_success_and_knocked_off_beside_the_cost(tmp_path):
     """Final success rate and knocked-off count per method, mean over trials, with the
     trial that needs no labels counted at its iteration-0 values (success 1, 0 knocked)."""
-    from shiv.experiments.learning_curve import LEARNING_CURVE, task_rows, task_sentence
+    from shiv.experiments.artifacts.learning_curve import LEARNING_CURVE, task_rows, task_sentence
     from shiv.experiments.registry import BY_NAME
 
     def grasp(method, seed, evals, success, knocked, ended_by="iterations"):
@@ -189,7 +189,7 @@ def test_grasping_reports_success_and_knocked_off_beside_the_cost(tmp_path):
 def test_table1_flag_share_of_the_first_roll_out_and_its_regimes():
     """query_rate at iteration 0 per sigma, in percent; the plateau is the sigmas within 2
     points of the largest sigma's share, reached without a break."""
-    from shiv.experiments.sigma_table import flag_regimes, regime_sentence, summarise
+    from shiv.experiments.artifacts.sigma_table import flag_regimes, regime_sentence, summarise
 
     shares = {1: 0.99, 5: 0.95, 10: 0.85, 50: 0.70, 150: 0.63, 200: 0.625, 350: 0.62}
     rows = []

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from hydra.utils import get_class
 
-from shiv.app.config import METHOD_SCHEMAS, ConfigError, DomainConfig, KernelConfig, validate
+from shiv.app.config import METHOD_SCHEMAS, ConfigError, DomainConfig, KernelConfig
+from shiv.app.validation import validate
 from shiv.kernels import KernelEngine
 from shiv.params import InvalidParameterError, check_int, check_real
 from shiv.selectors import MMD, SHIV, NoveltyOCSVM, QueryByCommittee, RandomQuery
@@ -58,7 +59,7 @@ def test_every_schema_default_is_the_constructors(schema, cls):
 
 
 def test_a_null_approx_seed_follows_the_run_seed(compose_cfg):
-    from shiv.app.config import kernel_settings
+    from shiv.app.builders import kernel_settings
 
     seeds = {s: kernel_settings(compose_cfg([f"seed={s}"]))["approx_seed"] for s in (0, 1)}
     assert seeds[0] != seeds[1]

@@ -224,7 +224,9 @@ def test_knn_shares_the_engine_and_handles_small_d():
 def test_peer_method_configs_compose_and_check_their_parameters(compose_cfg, method, bad, key):
     from hydra.utils import get_class
 
-    from shiv.app.config import ConfigError, selector_kwargs, validate
+    from shiv.app.builders import selector_kwargs
+    from shiv.app.config import ConfigError
+    from shiv.app.validation import validate
 
     cfg = compose_cfg([f"method={method}", "scale=quick"])
     validate(cfg)

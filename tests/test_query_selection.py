@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shiv.app.config import ConfigError, validate
-from shiv.app.query_selection import (
-    BUDGETS,
-    budget_column,
+from shiv.app.config import ConfigError
+from shiv.app.query_selection import BUDGETS, budget_column
+from shiv.app.query_selection.experiment import (
     budget_flags,
     miss_rate,
     misses_at_budgets,
     run_query_selection,
 )
+from shiv.app.validation import validate
 
 
 def test_query_selection_scores_every_selector(compose_cfg, tmp_path):
@@ -100,7 +100,7 @@ def test_method_overrides_reach_the_selector_method_names(compose_cfg, tmp_path)
 
 
 def test_selector_for_builds_the_named_method_from_the_config(compose_cfg):
-    from shiv.app.query_selection import selector_for
+    from shiv.app.query_selection.experiment import selector_for
 
     cfg = compose_cfg(["domain=driving", "experiment=query_selection", "method.sigma=50"])
     assert selector_for(cfg, "shiv", engine=None).sigma == 50

@@ -26,28 +26,23 @@ from test_sigma_procedure import write_procedure_runs
 
 from shiv.app.query_selection import BUDGETS, budget_column
 from shiv.app.run_identity import MANIFEST_FILE, write_manifest
-from shiv.experiments.ablations import (
+from shiv.experiments.artifacts import aggregate
+from shiv.experiments.measures import bootstrap_mean
+from shiv.experiments.pipeline.driver import main
+from shiv.experiments.pipeline.plan import QUICK_SEEDS, plan_all, plan_sweep, progress_dirs
+from shiv.experiments.pipeline.stages import CUT
+from shiv.experiments.registry import LEARNING_CURVES, NAMES
+from shiv.experiments.report.ablations import (
     ABLATIONS,
     BY_NAME,
     ablation_table,
     eps_sentence,
     write_ablation_table,
 )
-from shiv.experiments.ablations import COLUMNS as COLUMNS_ABLATIONS
-from shiv.experiments.ablations import to_markdown as ablation_markdown
-from shiv.experiments.artifacts import aggregate
-from shiv.experiments.measures import bootstrap_mean
-from shiv.experiments.registry import LEARNING_CURVES, NAMES
-from shiv.experiments.report import write_report
-from shiv.experiments.reproduce import (
-    CUT,
-    QUICK_SEEDS,
-    main,
-    plan_all,
-    plan_sweep,
-    progress_dirs,
-)
-from shiv.experiments.summary import COLUMNS, build_summary
+from shiv.experiments.report.ablations import COLUMNS as COLUMNS_ABLATIONS
+from shiv.experiments.report.ablations import to_markdown as ablation_markdown
+from shiv.experiments.report.document import write_report
+from shiv.experiments.report.summary import COLUMNS, build_summary
 
 FIG6 = ("confidence", "mmd", "qbc", "novelty", "shiv", "ensemble", "safedagger", "knn")
 BUDGET_SELECTORS = ("novelty", "shiv", "shiv_code_b", "qbc", "confidence", "ensemble")
@@ -625,7 +620,7 @@ def test_every_ablation_row_is_compared_with_its_own_matched_random_control(synt
 
 
 def test_an_ablations_random_control_is_skipped_when_its_runs_failed(tmp_path, monkeypatch, capsys):
-    from shiv.experiments import reproduce as rep
+    from shiv.experiments.pipeline import driver as rep
 
     plans = [
         p for p in plan_all(["fig5_needle"], "quick", tmp_path, "joblib", None, []) if p.ablation
@@ -743,7 +738,7 @@ def test_hard_kill_of_a_parallel_sweep_then_resume(tmp_path):
 
 
 def test_an_unreached_headline_threshold_has_no_interval_in_the_summary(tmp_path):
-    from shiv.experiments.learning_curve import reduction_rows
+    from shiv.experiments.artifacts.learning_curve import reduction_rows
 
     pd.DataFrame(
         {
@@ -766,7 +761,7 @@ def test_progress_counts_only_runs_finished_or_reused_by_this_reproduction(tmp_p
     import os
 
     from shiv.app.run_identity import mark_reused
-    from shiv.experiments.progress import count_finished
+    from shiv.experiments.pipeline.progress import count_finished
 
     sweep = tmp_path / "sweep"
     stale, reused, fresh = (sweep / name for name in ("stale", "reused", "fresh"))
@@ -811,8 +806,8 @@ def test_reusing_a_finished_run_leaves_its_results_untouched_and_marks_it(tmp_pa
 def test_a_resumed_reproduction_keeps_the_stage_times_of_earlier_invocations(tmp_path, monkeypatch):
     """An interrupted stage records the time it ran, and the next invocation adds its rows to
     the earlier ones, so the time table counts every attempt (``logs/stages.csv``)."""
-    from shiv.experiments import reproduce as rep
-    from shiv.experiments.timing import STAGES_FILE
+    from shiv.experiments.pipeline import driver as rep
+    from shiv.experiments.pipeline.stages import STAGES_FILE
 
     plans = [
         p for p in plan_all(["fig5_needle"], "quick", tmp_path, "joblib", None, []) if p.ablation
@@ -840,8 +835,9 @@ def test_a_stage_cut_without_a_word_is_timed_from_its_log_on_resuming(tmp_path, 
     import os
     from datetime import datetime
 
-    from shiv.experiments import reproduce as rep
-    from shiv.experiments.timing import STAGES_FILE, timing_table
+    from shiv.experiments.pipeline import driver as rep
+    from shiv.experiments.pipeline.stages import STAGES_FILE
+    from shiv.experiments.pipeline.timing import timing_table
 
     plans = [
         p for p in plan_all(["fig5_needle"], "quick", tmp_path, "joblib", None, []) if p.ablation
@@ -866,7 +862,7 @@ def test_a_stage_cut_without_a_word_is_timed_from_its_log_on_resuming(tmp_path, 
     rep._reproduce_locked(plans, out, tmp_path, "quick", "joblib", 3, False)
     rows = pd.read_csv(out / "logs" / STAGES_FILE)
     assert list(rows["stage"]) == [plans[0].name] * 2
-    assert list(rows["exit_code"]) == [rep.CUT, 1]
+    assert list(rows["exit_code"]) == [CUT, 1]
     assert rows["wall_s"].iloc[0] == 42.0
     stage = timing_table(out).query("stage == @plans[0].name")
     assert float(stage["wall_s"].iloc[0]) == pytest.approx(42.0 + rows["wall_s"].iloc[1])

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from shiv.app.run_identity import MANIFEST_FILE
-from shiv.experiments.reproduce import main
+from shiv.experiments.pipeline.driver import main
 
 LINUX = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
 
@@ -96,7 +96,7 @@ def test_a_second_reproduction_into_the_same_directory_exits_at_once(tmp_path, c
             sys.executable,
             "-c",
             "import sys, time; from pathlib import Path;"
-            "from shiv.experiments.reproduce import OutputLock;"
+            "from shiv.experiments.pipeline.driver import OutputLock;"
             "lock = OutputLock(Path(sys.argv[1])); assert lock.acquire() is None;"
             "print('held', flush=True); time.sleep(60)",
             str(out),
@@ -135,7 +135,7 @@ def test_a_failed_reproduction_keeps_the_good_output_it_found(tmp_path, capsys):
 
 
 def test_progress_is_logged_in_plain_lines_without_a_terminal(tmp_path, capsys):
-    from shiv.experiments.progress import SweepProgress
+    from shiv.experiments.pipeline.progress import SweepProgress
 
     sweep = tmp_path / "sweep"
     run_dir = sweep / "seed0"

@@ -11,10 +11,10 @@ import yaml
 
 from shiv.experiments import registry
 from shiv.experiments.artifacts import kind_of
+from shiv.experiments.numbers import fmt, points
+from shiv.experiments.pipeline.plan import QUICK_SEEDS, first_seeds, plan_all, plan_sweep
 from shiv.experiments.registry import ARTIFACTS, BY_NAME, NAMES, compose_sweep, jobs
-from shiv.experiments.reproduce import QUICK_SEEDS, first_seeds, plan_all, plan_sweep
-from shiv.experiments.summary import build_summary
-from shiv.experiments.wording import fmt, points
+from shiv.experiments.report.summary import build_summary
 
 
 def test_the_registry_drives_the_plan(tmp_path, monkeypatch):
@@ -30,7 +30,7 @@ def test_the_registry_drives_the_plan(tmp_path, monkeypatch):
     extra = registry.Artifact(name="fig5_needle_again", kind="learning_curve", title="t", setup="s")
     monkeypatch.setitem(registry.BY_NAME, extra.name, extra)
     monkeypatch.setattr(registry, "compose_sweep", lambda name: compose_sweep("fig5_needle"))
-    monkeypatch.setattr("shiv.experiments.reproduce.compose_sweep", registry.compose_sweep)
+    monkeypatch.setattr("shiv.experiments.pipeline.plan.compose_sweep", registry.compose_sweep)
     more = plan_all([extra.name], "quick", tmp_path, "joblib", None, [], ablations=False)
     assert [p.name for p in more] == [extra.name, f"{extra.name}+random"]
 

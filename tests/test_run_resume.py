@@ -14,9 +14,10 @@ import pandas as pd
 import pytest
 from omegaconf import OmegaConf
 
-from shiv.app.config import ConfigError, validate
+from shiv.app.config import ConfigError
 from shiv.app.run import prepare_run_dir
 from shiv.app.run_identity import CHECKPOINT_PREFIX, MANIFEST_FILE, finished_results, run_id
+from shiv.app.validation import validate
 
 SHIV_RUN = Path(sys.executable).with_name("shiv-run")
 #: Columns that measure time, which no two runs share.

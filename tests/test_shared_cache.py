@@ -12,9 +12,10 @@ import pandas as pd
 import pytest
 
 from shiv.app.cache import SharedWork, dumps, shared_key, shared_work
-from shiv.app.config import ConfigError, validate
+from shiv.app.config import ConfigError
 from shiv.app.run import run
 from shiv.app.run_identity import config_fingerprint
+from shiv.app.validation import validate
 
 NEEDLE = ["domain=needle", "scale=quick", "iterations=2", "progress=false", "pictures=false"]
 DRIVING = [

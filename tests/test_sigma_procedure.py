@@ -9,22 +9,23 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from shiv.app.config import validate
 from shiv.app.run import run
 from shiv.app.run_identity import write_manifest
 from shiv.app.tune import GRID_FILE
+from shiv.app.validation import validate
 from shiv.experiments.artifacts import aggregate, kind_of
-from shiv.experiments.registry import BY_NAME, NAMES, compose_sweep
-from shiv.experiments.reproduce import plan_sweep
-from shiv.experiments.sigma_procedure import (
+from shiv.experiments.artifacts.sigma_procedure import (
     GRID_COLUMNS,
     choices,
     paper_bandwidths,
     procedure_sentences,
     read_grid,
 )
-from shiv.experiments.summary import build_summary
-from shiv.experiments.wording import fmt, verdict
+from shiv.experiments.numbers import fmt
+from shiv.experiments.pipeline.plan import plan_sweep
+from shiv.experiments.registry import BY_NAME, NAMES, compose_sweep
+from shiv.experiments.report.summary import build_summary
+from shiv.experiments.report.wording import verdict
 from shiv.tuning import TABLE_COLUMNS, choose
 
 ENTRY = BY_NAME["sigma_procedure"]
@@ -203,7 +204,7 @@ def test_the_report_names_each_pick_beside_the_papers_and_its_grid_edge(aggregat
     entry = ENTRY
     summary = build_summary(out, {"sigma_procedure": sweep}, "paper")
     rows = summary[summary["artifact"] == "sigma_procedure"]
-    text = kind_of(entry).report_text(entry, rows, out, None, "")
+    text = kind_of(entry).report_text(entry, rows, out, None)
     assert "the paper's procedure on our distances picks sigma = 350 (paper: 200)" in text
     assert "sigma = 12 (paper: 6) and sigma_r = 2.5 (paper: 5)" in text
     assert "sigma = 350 is the grid's largest (50 to 350), the best may lie beyond it" in text

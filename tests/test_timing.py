@@ -8,7 +8,7 @@ import time
 import pandas as pd
 import pytest
 
-from shiv.experiments.timing import PHASES, main, run_seconds, timing_table
+from shiv.experiments.pipeline.timing import PHASES, main, run_seconds, timing_table
 
 
 def _fake_run(run_dir, method, seconds, phases):

@@ -15,9 +15,10 @@ import pytest
 from omegaconf import OmegaConf
 
 from shiv.app import tune as app_tune
-from shiv.app.config import ConfigError, validate
+from shiv.app.config import ConfigError
 from shiv.app.run import run
 from shiv.app.tune import GRID_FILE, at_grid_edge, default_grid, resolve_auto_bandwidths
+from shiv.app.validation import validate
 from shiv.tuning import TABLE_COLUMNS, choose, log_grid, tune_bandwidths
 
 ROOT = Path(__file__).resolve().parents[1]

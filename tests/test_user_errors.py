@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from shiv.app.cli_errors import CONFIG_ERROR, explain
-from shiv.app.config import ConfigError, validate
+from shiv.app.config import ConfigError
 from shiv.app.leftovers import (
     note_new_folder,
     outermost_missing,
@@ -17,6 +17,7 @@ from shiv.app.leftovers import (
     remove_new_folders,
 )
 from shiv.app.results import run_figure
+from shiv.app.validation import validate
 
 
 def every_entry(root: Path) -> list[Path]:

@@ -23,7 +23,7 @@ domain:
     #   view car_north          what the 125x125 frame shows (car | car_north | track).
     #                           car_north (north up, car-centred, 30 units wide): DAgger-only
     #                           calibration on development tracks 5000-5019
-    #                           (benchmarks/driving_calibration.py); with the car view the D0
+    #                           (studies/driving_calibration.py); with the car view the D0
     #                           policy is already within ~3 crashes of the supervisor and
     #                           DAgger barely improves it, with the whole track in view DAgger
     #                           does not improve at all (table in the module docstring of
@@ -39,7 +39,7 @@ domain:
   horizon: 700
   # D0: the supervisor drives 300 frames, half a lap (the paper's authors: two laps, 1200
   # frames). DAgger-only calibration on development tracks 5000-5019
-  # (benchmarks/driving_calibration.py): with 300 frames the D0 policy crashes 27.8 +- 4.9
+  # (studies/driving_calibration.py): with 300 frames the D0 policy crashes 27.8 +- 4.9
   # times in 700 frames against the supervisor's 1.1, and DAgger reaches normalised
   # performance 0.87 +- 0.03 at iteration 6; with two laps the D0 policy crashes 11.7 +- 1.9
   # times and DAgger reaches 0.69 +- 0.07 (it ends at 4.4 crashes either way).

@@ -12,12 +12,36 @@ from pathlib import Path
 from typing import Any
 
 from hydra.utils import instantiate
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
-from shiv.app.config import ConfigError, kernel_settings, selector_kwargs
+from shiv.app.config import METHOD_ONLY_KEYS, ConfigError
 from shiv.domains.base import ShivEnv
 from shiv.seeding import derive_seed
 from shiv.supervisor import Supervisor
+
+
+def selector_kwargs(method: DictConfig) -> dict[str, Any]:
+    """The constructor arguments of the selector a method config names (its resolved keys
+    but ``_target_`` and :data:`METHOD_ONLY_KEYS`). For the random control a budget is its
+    rate: ``method=random method.budget=b`` asks a random share b of each roll-out, the
+    reference every selector's budget is compared with."""
+    params = OmegaConf.to_container(method, resolve=True)
+    budget = params.get("budget")
+    for key in ("_target_", *METHOD_ONLY_KEYS):
+        params.pop(key, None)
+    unsized = params.get("counts") is None and method.get("match_dir") is None
+    if budget is not None and "rate" in params and params.get("rate") is None and unsized:
+        params["rate"] = budget
+    return params
+
+
+def kernel_settings(cfg: DictConfig) -> dict[str, Any]:
+    """``cfg.domain.kernel`` as :class:`shiv.kernels.KernelEngine` keywords, with a null
+    ``approx_seed`` derived from the run's seed."""
+    settings = dict(OmegaConf.to_container(cfg.domain.kernel, resolve=True))
+    if settings.get("approx_seed") is None:
+        settings["approx_seed"] = derive_seed(int(cfg.seed), "nystroem")
+    return settings
 
 
 def build_env(cfg: DictConfig) -> ShivEnv:

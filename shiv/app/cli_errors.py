@@ -99,9 +99,9 @@ def _constructor_only_keys(parent: Any) -> tuple[str, set[str]]:
     target = parent.get("_target_")
     if not isinstance(target, str):
         return "", set()
-    from shiv.app.config import _constructor_keys
+    from shiv.app.validation import constructor_keys
 
-    keys = _constructor_keys(target) or set()
+    keys = constructor_keys(target) or set()
     return target.rsplit(".", 1)[-1], keys - set(parent) - {"trial_seed"}
 
 

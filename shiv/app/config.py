@@ -1,20 +1,16 @@
-"""Structured-config schemas behind the YAML in ``conf/``.
+"""Structured-config schemas behind the YAML in ``conf/``, and their registration.
 
 Every config group has a dataclass schema registered in Hydra's ConfigStore under
 ``schema/<group>/<option>``; each YAML option pulls its schema in through its defaults list,
 so a mistyped key or a wrong type fails when the config is composed. Value ranges are
-checked by :func:`validate`, which the CLI calls before any work is done, so a bad value
-never leaves a half-written run behind.
+checked by :func:`shiv.app.validation.validate`, which the CLI calls before any work is done,
+so a bad value never leaves a half-written run behind.
 
 Each parameter of a library class has its default and its range in one place, the class:
 a schema field that is a constructor parameter takes its default from the constructor's
 signature (:func:`default_of`); a method's schema is derived whole from its selector's
-constructor (:func:`method_schema`), found through the ``_target_`` of its YAML; and
-:func:`validate` builds the selector of ``method`` and the kernel engine of
-``domain.kernel`` and lets their own ``check_params()`` speak (a bandwidth > 0, nu in
-(0, 1], ...), reporting the value under its config key. What only the application knows
-(sizes, seeds, oracles, which keys a group has, a classifier policy for the confidence
-selector) is checked here.
+constructor (:func:`method_schema`), found through the ``_target_`` of its YAML, and a
+domain's ``env`` schema from its environment's constructor (:func:`env_schema`).
 """
 
 from __future__ import annotations
@@ -23,10 +19,8 @@ import collections.abc
 import copy
 import dataclasses
 import inspect
-import math
 import types
 import typing
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
@@ -34,14 +28,12 @@ from typing import Any
 import yaml
 from hydra.core.config_store import ConfigStore
 from hydra.utils import get_class
-from omegaconf import MISSING, SI, DictConfig, OmegaConf
+from omegaconf import MISSING, SI, OmegaConf
 
 from shiv.app.bookkeeping import BOOKKEEPING
+from shiv.app.query_selection import QuerySelectionConfig
 from shiv.kernels import KernelEngine
 from shiv.learner import OnlineLearner
-from shiv.params import InvalidParameterError, is_finite_number
-from shiv.rounds import STORAGE_DTYPES
-from shiv.seeding import derive_seed
 from shiv.selectors import SHIV
 
 #: Keys of every method config that only the application reads, never passed to the
@@ -62,11 +54,6 @@ def default_of(cls: type, parameter: str) -> Any:
 
 class ConfigError(ValueError):
     """A config value outside what is allowed; the message names key, value and range."""
-
-
-def _require(ok: bool, key: str, value: Any, allowed: str) -> None:
-    if not ok:
-        raise ConfigError(f"{key}={value!r} is not allowed: {allowed}")
 
 
 @dataclass
@@ -137,9 +124,10 @@ class DomainConfig(ScaleSizes):
     quick: ScaleSizes = field(default_factory=ScaleSizes)
 
 
-def _mapping(path: Any) -> dict | None:
-    """The YAML mapping in ``path``; None for an empty or unreadable file, which the CLI
-    names in one line if it is chosen (``shiv.app.main.broken_group_file``)."""
+def read_yaml_mapping(path: Any) -> dict | None:
+    """The YAML mapping in ``path`` (a file of ``conf/`` or of a user's config directory); None
+    for an empty or unreadable file, which the CLI names in one line if it is chosen
+    (``shiv.app.main.broken_group_file``). Every reader of a group's YAML goes through it."""
     try:
         content = yaml.safe_load(path.read_text())
     except yaml.YAMLError:
@@ -175,7 +163,7 @@ def domain_targets(directory: Any) -> dict[str, str]:
     ``domain.env._target_`` names: a domain is its package plus that YAML."""
     targets = {}
     for path in sorted(directory.iterdir(), key=lambda p: p.name):
-        if path.name.endswith(".yaml") and (content := _mapping(path)) is not None:
+        if path.name.endswith(".yaml") and (content := read_yaml_mapping(path)) is not None:
             target = OmegaConf.select(OmegaConf.create(content), "domain.env._target_")
             if not isinstance(target, str):
                 raise ConfigError(
@@ -210,6 +198,7 @@ DOMAIN_DEFAULTS = ("sigma", "sigma_r", "eps")
 #: Selector parameters that also take ``auto`` when the config is composed: the bandwidth
 #: is then chosen on development data before the selector is built (``shiv.app.tune``).
 AUTO_KEYS = ("sigma", "sigma_r")
+
 #: What an automatically chosen bandwidth is written as.
 AUTO = "auto"
 
@@ -292,7 +281,7 @@ def method_schemas(directory: Any) -> dict[str, type]:
     ``_target_`` names: a selector is its class plus that YAML, listed nowhere else."""
     schemas = {}
     for path in sorted(directory.iterdir(), key=lambda p: p.name):
-        if not path.name.endswith(".yaml") or (content := _mapping(path)) is None:
+        if not path.name.endswith(".yaml") or (content := read_yaml_mapping(path)) is None:
             continue
         name = path.name.removesuffix(".yaml")
         target = content.get("_target_")
@@ -308,20 +297,6 @@ def method_schemas(directory: Any) -> dict[str, type]:
 #: The schema of every ``method`` option (``conf/method/*.yaml``).
 METHOD_SCHEMAS: dict[str, type] = method_schemas(resources.files("shiv.conf") / "method")
 
-#: The selectors the query-selection experiment (paper Fig. 6) compares: the paper's five in
-#: its order of bars, then the peers' gates (ensemble variance, SafeDAgger's safety classifier,
-#: nearest-neighbour distance); the one list (the reproduction's registry reads it).
-FIG6_SELECTORS: tuple[str, ...] = (
-    "confidence",
-    "mmd",
-    "qbc",
-    "novelty",
-    "shiv",
-    "ensemble",
-    "safedagger",
-    "knn",
-)
-
 
 @dataclass
 class ScaleConfig(ScaleSizes):
@@ -336,13 +311,6 @@ class ScaleConfig(ScaleSizes):
     name: str = MISSING
     d_dtype: str = default_of(OnlineLearner, "d_dtype")
     keep_trajectories: bool = default_of(OnlineLearner, "keep_trajectories")
-
-
-@dataclass
-class QuerySelectionConfig:
-    """The selectors the query-selection experiment (paper Fig. 6) compares."""
-
-    methods: list[str] = field(default_factory=lambda: list(FIG6_SELECTORS))
 
 
 EXPERIMENTS = ("learn", "query_selection")
@@ -443,6 +411,32 @@ class RunConfig:
     cache_dir: str | None = None
 
 
+def config_options(group: str) -> str:
+    """The options of config group ``group`` as ``a | b | c`` (the help text's lists, so
+    they cannot drift from ``conf/<group>/``)."""
+    folder = resources.files("shiv.conf") / group
+    names = sorted(
+        p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name.endswith(".yaml")
+    )
+    return " | ".join(names)
+
+
+#: What a policy of each kind learns: a classifier discrete controls, a regressor
+#: continuous ones (paper Sec. VI-A: a linear SVM for driving, kernel ridge otherwise).
+CONTROL_TYPE_OF_KIND = {"classifier": "discrete", "regressor": "continuous"}
+
+
+def packaged_policies() -> dict[str, str]:
+    """Each packaged ``policy=`` option and its ``kind``, from ``conf/policy/*.yaml``."""
+    kinds = {}
+    for path in resources.files("shiv.conf").joinpath("policy").iterdir():
+        if not path.name.endswith(".yaml") or (content := read_yaml_mapping(path)) is None:
+            continue
+        if content.get("kind") in CONTROL_TYPE_OF_KIND:
+            kinds[path.name.removesuffix(".yaml")] = content["kind"]
+    return dict(sorted(kinds.items()))
+
+
 def register_configs(method_dirs: typing.Iterable[Any] = ()) -> None:
     """Store every schema in Hydra's ConfigStore (called before ``hydra.main`` composes).
 
@@ -466,468 +460,3 @@ def register_configs(method_dirs: typing.Iterable[Any] = ()) -> None:
         cs.store(group="schema/method", name=name, node=schema)
     for name, target in DOMAIN_TARGETS.items():
         cs.store(group="schema/env", name=name, node=env_schema(target))
-
-
-def _validate_sizes(prefix: str, sizes: Any) -> None:
-    for key in ("iterations", "horizon", "demo_episodes", "demo_horizon"):
-        value = sizes[key]
-        _require(isinstance(value, int) and value >= 1, f"{prefix}{key}", value, "an integer >= 1")
-
-
-def _schema_fields(schema: type) -> set[str]:
-    return {f.name for f in dataclasses.fields(schema)}
-
-
-def _check_known_keys(node: Any, allowed: set[str], prefix: str) -> None:
-    for key in node:
-        _require(
-            key in allowed,
-            f"{prefix}{key}",
-            node[key],
-            f"not a key of {prefix.rstrip('.')}; its keys are {sorted(allowed)}",
-        )
-
-
-def _constructor_keys(target: str) -> set[str] | None:
-    """The keyword parameters of the class ``target`` names (None: unknown or **kwargs)."""
-    try:
-        signature = inspect.signature(get_class(target).__init__)
-    except (ImportError, ValueError, TypeError, AttributeError):
-        return None
-    params = signature.parameters.values()
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
-        return None
-    return {p.name for p in params if p.name != "self"}
-
-
-def _check_finite(node: Any, prefix: str) -> None:
-    """Every number in ``node`` (a resolved container) is finite."""
-    items = node.items() if isinstance(node, dict) else enumerate(node)
-    for key, value in items:
-        name = f"{prefix}{key}" if isinstance(node, dict) else f"{prefix.rstrip('.')}[{key}]"
-        if isinstance(value, (dict, list)):
-            _check_finite(value, f"{name}.")
-        elif isinstance(value, float):
-            _require(math.isfinite(value), name, value, "a finite number")
-
-
-def _validate_oracles(cfg: DictConfig) -> None:
-    """supervisor=human / demonstrator=human: a domain a person can do, and a window here."""
-    sup = cfg.supervisor
-    _require(sup.name in ORACLES, "supervisor", sup.name, f"one of {ORACLES}")
-    _require(cfg.demonstrator in ORACLES, "demonstrator", cfg.demonstrator, f"one of {ORACLES}")
-    _require(
-        isinstance(sup.replay_frames, int) and sup.replay_frames >= 0,
-        "supervisor.replay_frames",
-        sup.replay_frames,
-        "an integer >= 0",
-    )
-    for key in ("replay_fps", "demo_fps"):
-        _require(
-            is_finite_number(sup[key]) and sup[key] > 0, f"supervisor.{key}", sup[key], "a rate > 0"
-        )
-    _require(
-        sup.person in (None, "scripted"), "supervisor.person", sup.person, "null or 'scripted'"
-    )
-    _require(
-        sup.person_input in ("keys", "gamepad"),
-        "supervisor.person_input",
-        sup.person_input,
-        "'keys' or 'gamepad'",
-    )
-    _require(
-        is_finite_number(sup.person_delay_s) and sup.person_delay_s >= 0,
-        "supervisor.person_delay_s",
-        sup.person_delay_s,
-        "seconds >= 0",
-    )
-    humans = [k for k in ("supervisor", "demonstrator") if _oracle_name(cfg, k) == "human"]
-    if not humans:
-        return
-    who = humans[0]
-    from shiv.human import human_ui_name
-
-    able = human_domains()
-    _require(
-        human_ui_name(get_class(cfg.domain.env._target_)) is not None,
-        who,
-        "human",
-        f"a person can supervise and demonstrate {' and '.join(able)} only; domain="
-        f"{cfg.domain.name} keeps its scripted supervisor and demonstrator (choose "
-        f"domain={' or '.join(able)}, or {who}=scripted)",
-    )
-    _require(
-        cfg.experiment == "learn",
-        who,
-        "human",
-        f"experiment={cfg.experiment} scores a single roll-out with the scripted supervisor "
-        "(use experiment=learn)",
-    )
-    from shiv.human import availability_problem
-
-    if (problem := availability_problem()) is not None:
-        raise ConfigError(f"{who}=human: {problem}")
-
-
-def _oracle_name(cfg: DictConfig, key: str) -> str:
-    return cfg.supervisor.name if key == "supervisor" else cfg.demonstrator
-
-
-def config_options(group: str) -> str:
-    """The options of config group ``group`` as ``a | b | c`` (the help text's lists, so
-    they cannot drift from ``conf/<group>/``)."""
-    folder = resources.files("shiv.conf") / group
-    names = sorted(
-        p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name.endswith(".yaml")
-    )
-    return " | ".join(names)
-
-
-def selector_kwargs(method: DictConfig) -> dict[str, Any]:
-    """The constructor arguments of the selector a method config names (its resolved keys
-    but ``_target_`` and :data:`METHOD_ONLY_KEYS`). For the random control a budget is its
-    rate: ``method=random method.budget=b`` asks a random share b of each roll-out, the
-    reference every selector's budget is compared with."""
-    params = OmegaConf.to_container(method, resolve=True)
-    budget = params.get("budget")
-    for key in ("_target_", *METHOD_ONLY_KEYS):
-        params.pop(key, None)
-    unsized = params.get("counts") is None and method.get("match_dir") is None
-    if budget is not None and "rate" in params and params.get("rate") is None and unsized:
-        params["rate"] = budget
-    return params
-
-
-def _validate_method_only_keys(method: DictConfig) -> None:
-    """``method.budget``: null or a share in (0, 1]; ``method.match_dir``: only for a
-    selector whose query counts can be given (a ``counts`` parameter)."""
-    budget = method.get("budget")
-    _require(
-        budget is None or (is_finite_number(budget) and 0 < budget <= 1),
-        "method.budget",
-        budget,
-        "null (the selector's own rule) or a share of each roll-out in (0, 1]",
-    )
-    if method.get("match_dir") is not None and method.get("name") in METHOD_SCHEMAS:
-        _require(
-            "counts" in _schema_fields(METHOD_SCHEMAS[method.name]),
-            "method.match_dir",
-            method.match_dir,
-            f"method={method.name} takes no query counts to match (method=random does)",
-        )
-
-
-def kernel_settings(cfg: DictConfig) -> dict[str, Any]:
-    """``cfg.domain.kernel`` as :class:`shiv.kernels.KernelEngine` keywords, with a null
-    ``approx_seed`` derived from the run's seed."""
-    settings = dict(OmegaConf.to_container(cfg.domain.kernel, resolve=True))
-    if settings.get("approx_seed") is None:
-        settings["approx_seed"] = derive_seed(int(cfg.seed), "nystroem")
-    return settings
-
-
-def _check_params(build: Callable[[], Any], prefix: str) -> None:
-    """Build a library object from config values and let its ``check_params()`` speak.
-
-    The object's :class:`InvalidParameterError` names its parameter; the ConfigError names
-    the config key (``prefix`` + parameter), the value and what the class allows. Building
-    only stores the values (scikit-learn's convention), so this costs nothing.
-    """
-    try:
-        build().check_params()
-    except InvalidParameterError as err:
-        key = f"{prefix}{err.name}"
-        raise ConfigError(f"{key}={err.value!r} is not allowed: {err.allowed}") from err
-
-
-def validate(cfg: DictConfig) -> None:
-    """Check value ranges the schemas' types cannot express; raise :class:`ConfigError`.
-
-    Resolves every interpolation, so it also reports a method key that points at a domain
-    value the domain does not define.
-    """
-    _validate_sizes("", cfg)
-    for group in ("domain", "policy", "method", "scale"):
-        _check_finite(OmegaConf.to_container(cfg[group], resolve=True), f"{group}.")
-    _check_known_keys(cfg.domain, _schema_fields(DomainConfig), "domain.")
-    _check_known_keys(cfg.domain.kernel, _schema_fields(KernelConfig), "domain.kernel.")
-    if "_target_" in cfg.domain.env:
-        env_keys = _constructor_keys(cfg.domain.env._target_)
-        if env_keys is not None:
-            given = {k for k in cfg.domain.env if k != "_target_"}
-            _check_known_keys(
-                {k: cfg.domain.env[k] for k in given},
-                env_keys | given & {"trial_seed"},
-                "domain.env.",
-            )
-    if cfg.method.get("name") in METHOD_SCHEMAS:
-        _check_known_keys(cfg.method, _schema_fields(METHOD_SCHEMAS[cfg.method.name]), "method.")
-    _require(
-        isinstance(cfg.domain.supervisor_episodes, int) and cfg.domain.supervisor_episodes >= 1,
-        "domain.supervisor_episodes",
-        cfg.domain.supervisor_episodes,
-        "an integer >= 1 (C_sup is the mean over these roll-outs)",
-    )
-    _check_params(
-        lambda: SHIV(sigma=cfg.domain.sigma, sigma_r=cfg.domain.sigma_r, eps=cfg.domain.eps),
-        "domain.",
-    )
-    _require(cfg.experiment in EXPERIMENTS, "experiment", cfg.experiment, f"one of {EXPERIMENTS}")
-    _validate_oracles(cfg)
-    for name in cfg.query_selection.methods:
-        _require(
-            name in METHOD_SCHEMAS and name != "random",
-            "query_selection.methods",
-            name,
-            f"selector names from {sorted(set(METHOD_SCHEMAS) - {'random'})} (the random "
-            "control of Fig. 6 is computed from each selector's query rate)",
-        )
-    _require(cfg.seed >= 0, "seed", cfg.seed, "an integer >= 0")
-    _require(
-        cfg.get("cache_dir") is None or str(cfg.cache_dir).strip() != "",
-        "cache_dir",
-        cfg.get("cache_dir"),
-        "null (no cache) or a directory path",
-    )
-    _require(
-        isinstance(cfg.checkpoint_every_s, (int, float)) and 0 <= cfg.checkpoint_every_s < math.inf,
-        "checkpoint_every_s",
-        cfg.checkpoint_every_s,
-        "a number of seconds >= 0 (0: a checkpoint after every iteration)",
-    )
-    _require(
-        isinstance(cfg.eval_episodes, int) and cfg.eval_episodes >= 1,
-        "eval_episodes",
-        cfg.eval_episodes,
-        "an integer >= 1 (evaluation episodes per iteration)",
-    )
-    _require(
-        cfg.eval_horizon is None or (isinstance(cfg.eval_horizon, int) and cfg.eval_horizon >= 1),
-        "eval_horizon",
-        cfg.eval_horizon,
-        "null (the run's horizon) or an integer >= 1",
-    )
-    _check_params(lambda: KernelEngine(**kernel_settings(cfg)), "domain.kernel.")
-    _require(
-        cfg.scale.d_dtype in STORAGE_DTYPES,
-        "scale.d_dtype",
-        cfg.scale.d_dtype,
-        f"one of {STORAGE_DTYPES}",
-    )
-    method = cfg.method
-    if method.name == "random":
-        given = [k for k in ("rate", "counts", "match_dir") if method.get(k) is not None]
-        if not given and method.get("budget") is not None:
-            given = ["budget"]
-        _require(
-            len(given) == 1,
-            "method",
-            "random",
-            "exactly one of method.rate (a share in (0, 1]), method.counts (queries per "
-            "iteration) or method.match_dir (runs to match), or method.budget alone (the "
-            f"share asked); given: {given or 'none'}",
-        )
-    _validate_method_only_keys(method)
-    if method.name in METHOD_SCHEMAS and method.get("match_dir") is None:
-        kwargs = check_auto(cfg, selector_kwargs(method))
-        _check_params(lambda: get_class(method._target_)(**kwargs), "method.")
-    _require(
-        cfg.policy.kind in ("classifier", "regressor"),
-        "policy.kind",
-        cfg.policy.kind,
-        "'classifier' or 'regressor'",
-    )
-    uses_confidence = method.name == "confidence" or (
-        cfg.experiment == "query_selection" and "confidence" in cfg.query_selection.methods
-    )
-    if uses_confidence:
-        _require(
-            cfg.policy.kind == "classifier",
-            "method",
-            "confidence",
-            f"the confidence selector needs a classifier policy, but policy={cfg.policy.name} "
-            "is a regressor (choose method=dagger, shiv, novelty, mmd or qbc)",
-        )
-    for group in ("domain", "policy", "method", "scale"):
-        OmegaConf.to_container(cfg[group], resolve=True, throw_on_missing=True)
-    if cfg.experiment == "query_selection":
-        check_method_overrides(cfg)
-    _validate_fit_before_work(cfg)
-
-
-#: What a policy of each kind learns: a classifier discrete controls, a regressor
-#: continuous ones (paper Sec. VI-A: a linear SVM for driving, kernel ridge otherwise).
-CONTROL_TYPE_OF_KIND = {"classifier": "discrete", "regressor": "continuous"}
-
-
-def packaged_policies() -> dict[str, str]:
-    """Each packaged ``policy=`` option and its ``kind``, from ``conf/policy/*.yaml``."""
-    from importlib import resources
-
-    import yaml
-
-    kinds = {}
-    for path in resources.files("shiv.conf").joinpath("policy").iterdir():
-        if path.name.endswith(".yaml"):
-            try:
-                content = yaml.safe_load(path.read_text())
-            except yaml.YAMLError:
-                continue
-            if isinstance(content, dict) and content.get("kind") in CONTROL_TYPE_OF_KIND:
-                kinds[path.name.removesuffix(".yaml")] = content["kind"]
-    return dict(sorted(kinds.items()))
-
-
-def _validate_policy_fits_domain(cfg: DictConfig) -> None:
-    """A classifier for a domain of discrete controls, a regressor for continuous ones."""
-    target = cfg.domain.env.get("_target_")
-    if not isinstance(target, str):
-        return
-    import importlib
-
-    module, _, name = target.rpartition(".")
-    try:
-        env_class = getattr(importlib.import_module(module), name)
-    except (ImportError, ValueError, AttributeError) as err:
-        raise ConfigError(
-            f"domain.env._target_={target!r} is not allowed: an importable environment class "
-            f"({type(err).__name__}: {err})"
-        ) from err
-    control_type = getattr(env_class, "control_type", None)
-    kind = cfg.policy.kind
-    if control_type not in CONTROL_TYPE_OF_KIND.values() or kind not in CONTROL_TYPE_OF_KIND:
-        return
-    if CONTROL_TYPE_OF_KIND[kind] == control_type:
-        return
-    needed = next(k for k, t in CONTROL_TYPE_OF_KIND.items() if t == control_type)
-    fits = [name for name, k in packaged_policies().items() if k == needed]
-    raise ConfigError(
-        f"policy={cfg.policy.name!r} is not allowed: domain={cfg.domain.name} has "
-        f"{control_type} controls, which need a {needed} policy, and {cfg.policy.name} is a "
-        f"{kind}; the policies that fit: {', '.join(fits) or 'none packaged'}"
-    )
-
-
-def _validate_random_sizes(cfg: DictConfig) -> None:
-    """The random control's counts cover every online iteration, and the run it matches
-    exists (found now rather than after Hydra has made the run's folder)."""
-    method = cfg.method
-    if method.get("name") != "random":
-        return
-    counts = method.get("counts")
-    if counts is not None and len(counts) < cfg.iterations:
-        raise ConfigError(
-            f"method.counts={list(counts)!r} is not allowed: one count per online iteration, "
-            f"{cfg.iterations} or more (iterations={cfg.iterations}), not {len(counts)}"
-        )
-    match_dir = method.get("match_dir")
-    if match_dir:
-        from pathlib import Path
-
-        from shiv.app.results import RESULTS_FILE
-        from shiv.app.run_identity import why_unfinished
-
-        matched = Path(match_dir) / f"seed{int(cfg.seed)}"
-        if (reason := why_unfinished(matched)) is not None:
-            raise ConfigError(
-                f"method.match_dir={match_dir!r} is not allowed: it must hold seed<seed>/"
-                f"{RESULTS_FILE} of a finished run to match, and {matched} has {reason}"
-            )
-
-
-def _validate_fit_before_work(cfg: DictConfig) -> None:
-    """What would otherwise fail only after work has started: a policy of the wrong kind
-    for the domain's controls, and the random control's sizes."""
-    _validate_policy_fits_domain(cfg)
-    _validate_random_sizes(cfg)
-
-
-def schema_method(cfg: DictConfig, name: str) -> DictConfig:
-    """Selector ``name``'s schema defaults, bandwidths resolved from ``cfg.domain``."""
-    context = OmegaConf.create({"domain": OmegaConf.to_container(cfg.domain, resolve=True)})
-    context.method = OmegaConf.structured(METHOD_SCHEMAS[name])
-    return context.method
-
-
-def method_overrides(cfg: DictConfig) -> list[str]:
-    """The ``method.*`` keys whose values differ from ``method=<name>``'s defaults."""
-    given = OmegaConf.to_container(cfg.method, resolve=True)
-    if given.get("name") not in METHOD_SCHEMAS:
-        return []
-    defaults = OmegaConf.to_container(schema_method(cfg, given["name"]), resolve=True)
-    return sorted(k for k, v in given.items() if k not in defaults or defaults[k] != v)
-
-
-def check_method_overrides(cfg: DictConfig) -> None:
-    """Refuse ``method.*`` overrides the experiment would ignore: they reach only the
-    selector ``method=`` names, so that one must be among ``query_selection.methods``."""
-    methods = list(cfg.query_selection.methods)
-    if cfg.method.name in methods or not (keys := method_overrides(cfg)):
-        return
-    key = keys[0]
-    raise ConfigError(
-        f"method.{key}={cfg.method.get(key)!r} is not allowed with experiment=query_selection "
-        f"and method={cfg.method.name}: method.* overrides reach only the selector method= "
-        f"names, which must be one of query_selection.methods {methods}"
-    )
-
-
-def _check_grid(key: str, grid: Any) -> None:
-    if grid is None:
-        return
-    ok = len(grid) >= 1 and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
-        for v in grid
-    )
-    _require(ok, key, list(grid), "null (the domain's grid) or a list of bandwidths > 0")
-
-
-def check_auto(cfg: DictConfig, kwargs: dict[str, Any]) -> dict[str, Any]:
-    """Check ``auto`` and the ``tune`` keys; return ``kwargs`` with ``auto`` set aside.
-
-    ``kwargs`` are the method's selector arguments; a bandwidth given as ``auto`` is
-    replaced by the domain's value so that the selector's own checks still run on the
-    rest. Any other string is refused, as is ``auto`` for a method other than SHIV.
-    """
-    kwargs = dict(kwargs)
-    for key in AUTO_KEYS:
-        value = kwargs.get(key)
-        if not isinstance(value, str):
-            continue
-        _require(
-            value == AUTO,
-            f"method.{key}",
-            value,
-            "a bandwidth > 0 or 'auto' (the paper's grid search, shiv-tune)",
-        )
-        _require(
-            cfg.method.name == "shiv",
-            f"method.{key}",
-            value,
-            f"'auto' tunes SHIV's bandwidths only; method={cfg.method.name} needs a number",
-        )
-        kwargs[key] = float(cfg.domain[key])
-    tune = cfg.tune
-    _require(
-        isinstance(tune.seed, int) and tune.seed >= 0,
-        "tune.seed",
-        tune.seed,
-        "an integer >= 0 (a development seed, 5000-5999)",
-    )
-    _require(
-        isinstance(tune.iterations, int) and tune.iterations >= 1,
-        "tune.iterations",
-        tune.iterations,
-        "an integer >= 1 (the paper: 3)",
-    )
-    _require(
-        isinstance(tune.tolerance, (int, float))
-        and math.isfinite(tune.tolerance)
-        and tune.tolerance >= 0,
-        "tune.tolerance",
-        tune.tolerance,
-        "a relative loss tolerance >= 0",
-    )
-    _check_grid("tune.sigma_grid", tune.sigma_grid)
-    _check_grid("tune.sigma_r_grid", tune.sigma_r_grid)
-    return kwargs

@@ -16,9 +16,10 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from shiv.app.cli_errors import CONFIG_ERROR, explain
-from shiv.app.config import ConfigError, register_configs, validate
+from shiv.app.config import ConfigError, register_configs
 from shiv.app.leftovers import remove_hydra_leftovers, remove_new_folders
 from shiv.app.memory import prefer_small_pages
+from shiv.app.validation import validate
 
 register_configs()
 # Our conf/hydra/launcher/ray.yaml extends the plugin's schema on purpose (local Ray by default).
@@ -45,7 +46,7 @@ def _hydra_main(cfg: DictConfig) -> float:
         sys.exit(CONFIG_ERROR)
     ensure_writable(Path(cfg.output_dir))
     if cfg.experiment == "query_selection":
-        from shiv.app.query_selection import run_query_selection
+        from shiv.app.query_selection.experiment import run_query_selection
 
         run_query_selection(cfg)
         return float("nan")

@@ -37,7 +37,8 @@ import pandas as pd
 from filelock import FileLock
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from shiv.app.config import AUTO, AUTO_KEYS, ConfigError, register_configs, validate
+from shiv.app.config import AUTO, AUTO_KEYS, ConfigError, register_configs
+from shiv.app.validation import validate
 from shiv.atomic import write_csv_atomic
 from shiv.tuning import log_grid, tune_bandwidths
 

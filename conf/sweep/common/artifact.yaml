@@ -11,5 +11,5 @@ hydra:
     subdir: ${method.name}/seed${seed}
   callbacks:
     aggregate:
-      _target_: shiv.experiments.callbacks.AggregateArtifact
+      _target_: shiv.experiments.pipeline.callbacks.AggregateArtifact
       artifact: ${hydra.runtime.choices.sweep}

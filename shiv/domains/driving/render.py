@@ -16,7 +16,7 @@ Three views are offered (the paper only says "a 2D bird's eye view"):
 - ``"track"``: the whole track with the car drawn on it. The car is then a few pixels in
   the 125x125 frame, too little for a linear model on HOG.
 
-DAgger-only calibration of the noiseless car (``benchmarks/driving_calibration.py``,
+DAgger-only calibration of the noiseless car (``studies/driving_calibration.py``,
 development tracks 5000-5007, linear SVM C = 0.01, 6 iterations of 700 frames; C_base: the
 D0 policy's mean crashes, C_sup: the supervisor's, norm: (C_base - C) / (C_base - C_sup) of
 the track means at iteration 6):

@@ -10,7 +10,7 @@ line, with a large penalty for leaving the road. Its first action is returned. I
 the noiseless dynamics (the simulator's, by default). With a short horizon (default 2
 frames) it sees a sharp corner too late now and then and crashes, like the paper's
 supervisor (5.9 crashes a lap; ours ~1.25 in a 700-frame roll-out, about 1.2 laps, on
-development tracks 5000-5007, see ``benchmarks/driving_calibration.py``).
+development tracks 5000-5007, see ``studies/driving_calibration.py``).
 """
 
 from __future__ import annotations

@@ -80,7 +80,7 @@ class GraspingEnv(ShivEnv):
         radians. They set the length scales the policy's kernel sees:
         ``KernelRidge(kernel='rbf')`` with its default gamma = 1 / 22 learns something from
         these units but nothing from raw centimetres and radians (see
-        ``benchmarks/grasping_learnability.py``).
+        ``studies/grasping_learnability.py``).
     render_mode:
         ``None`` or ``"rgb_array"``.
     """

@@ -1,7 +1,12 @@
-"""Driving domain figures: supervisor crash rate per lap over many tracks, and timings.
+"""Justifies the driving supervisor's look-ahead search as the paper's imperfect supervisor:
+its crashes per lap against a constant and a random policy (docs/domains.md; the paper's
+crashed about 5.9 times a lap), and what a query and a frame cost. Re-run it with
+``python studies/driving_supervisor.py --tracks 20 --frames 1200``.
 
-    python benchmarks/driving_supervisor.py --tracks 20 --frames 1200
-    python benchmarks/driving_supervisor.py --tracks 1 --fit-sizes 1200 2500 4000
+Driving domain figures: supervisor crash rate per lap over many tracks, and timings.
+
+    python studies/driving_supervisor.py --tracks 20 --frames 1200
+    python studies/driving_supervisor.py --tracks 1 --fit-sizes 1200 2500 4000
 
 Prints crashes per lap of the search supervisor, of a constant "straight" policy and of a
 uniformly random policy on the same tracks and seeds; milliseconds per simulator step, per
@@ -38,7 +43,7 @@ def crash_rates(args: argparse.Namespace) -> None:
     }
     for name, make in policies.items():
         rates = []
-        for trial in range(args.tracks):
+        for trial in range(args.first_track, args.first_track + args.tracks):
             env = DrivingEnv(trial_seed=trial)
             laps, crashes = laps_and_crashes(env, make(env), args.frames, seed=trial)
             rates.append(crashes / laps if laps > 0 else float("inf"))
@@ -52,24 +57,24 @@ def crash_rates(args: argparse.Namespace) -> None:
 
 
 def timings(frames: int = 700) -> None:
-    env = DrivingEnv(trial_seed=0)
-    env.reset(seed=0)
+    env = DrivingEnv(trial_seed=5000)
+    env.reset(seed=5000)
     car = env.get_state().car
     t = time.perf_counter()
     for _ in range(frames):
         car, _ = env.simulator.step(car, 1, env.np_random)
     sim = (time.perf_counter() - t) / frames
-    env.reset(seed=0)
+    env.reset(seed=5000)
     t = time.perf_counter()
     for _ in range(frames):
         env.expert_action()
     query = (time.perf_counter() - t) / frames
-    env.reset(seed=0)
+    env.reset(seed=5000)
     t = time.perf_counter()
     for _ in range(frames):
         env.features(env.renderer.frame(car))
     hog = (time.perf_counter() - t) / frames
-    env.reset(seed=0)
+    env.reset(seed=5000)
     t = time.perf_counter()
     for _ in range(frames):
         env.step(env.expert_action())
@@ -99,6 +104,9 @@ def fit_times(sizes: list[int]) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tracks", type=int, default=20)
+    parser.add_argument(
+        "--first-track", type=int, default=5000, help="first track seed (development: 5000-5999)"
+    )
     parser.add_argument("--frames", type=int, default=1200)
     parser.add_argument("--fit-sizes", type=int, nargs="*", default=[])
     args = parser.parse_args()

@@ -1,6 +1,11 @@
-"""Success rate, mean cost, episode length and speed of the grasping demonstrator/supervisor.
+"""Justifies the grasping demonstrator as the paper's supervisor stand-in: its success rate
+(cost 0), mean cost and episode length, which docs/domains.md reports. Re-run it with
+``python studies/grasping_demonstrator.py --trials 5000 5001 5002 5003 --episodes 20``
+(development trials).
 
-python benchmarks/grasping_demonstrator.py --trials 0 1 2 3 4 5 6 7 --episodes 20
+Success rate, mean cost, episode length and speed of the grasping demonstrator/supervisor.
+
+python studies/grasping_demonstrator.py --trials 5000 5001 5002 5003 --episodes 20
 """
 
 from __future__ import annotations
@@ -33,7 +38,7 @@ def run(env: GraspingEnv, seed: int, expert: bool) -> tuple[float, int, float, f
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--trials", type=int, nargs="+", default=list(range(8)))
+    parser.add_argument("--trials", type=int, nargs="+", default=list(range(5000, 5004)))
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--expert", action="store_true", help="roll out expert_action()")
     args = parser.parse_args()

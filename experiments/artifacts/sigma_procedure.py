@@ -28,8 +28,8 @@ from omegaconf import OmegaConf
 
 from shiv.app.tune import GRID_FILE
 from shiv.atomic import write_csv_atomic, write_text_atomic
+from shiv.experiments.artifacts.kind import MarkdownTableKind
 from shiv.experiments.io import load_results
-from shiv.experiments.kinds import MarkdownTableKind
 from shiv.experiments.registry import BY_NAME, NAN, Artifact, Quantity, swept_values
 from shiv.tuning import TABLE_COLUMNS
 
@@ -352,7 +352,6 @@ class SigmaProcedureKind(MarkdownTableKind):
         rows: pd.DataFrame,
         out_dir: Path,
         results: pd.DataFrame | None,
-        ablation_text: str,
     ) -> str:
         grid = read_grid(out_dir, entry)
         text = (
@@ -360,7 +359,7 @@ class SigmaProcedureKind(MarkdownTableKind):
             if grid is not None and len(grid)
             else "The sweep produced no grid table, so there is nothing to compare."
         )
-        return text + (f"\n\n{ablation_text}" if ablation_text else "")
+        return text
 
     def ablation_numbers(self, frame: pd.DataFrame) -> dict[str, object]:
         first = frame.drop_duplicates("run_dir") if "run_dir" in frame else frame

@@ -1,4 +1,11 @@
-"""Choose the driving supervisor by a criterion fixed before any run (DAgger and random only).
+"""Decides the driving supervisor (``domain.env.search_centre_weight`` and
+``domain.env.search_depth``) by a criterion fixed before its first run, with DAgger and random
+subsampling only on fresh development tracks 5100-5139; its table is
+``studies/results/driving_supervisor_candidates.csv`` and the README's "Where each default
+comes from". Re-run it with ``python studies/driving_supervisor_calibration.py --jobs 2 --csv
+studies/results/driving_supervisor_candidates.csv`` (finished runs are reused).
+
+Choose the driving supervisor by a criterion fixed before any run (DAgger and random only).
 
 The criterion, the candidates and the tie rule are written here before the first run:
 
@@ -22,8 +29,8 @@ Every candidate is run and tabled, not only the winner; candidates run nearest-f
 partial table holds the most relevant ones. Runs go to ``<--out>/<candidate>/<method>/
 seed<seed>`` and a finished run is reused.
 
-    nice -n 19 python benchmarks/driving_supervisor_calibration.py --jobs 2 \\
-        --csv benchmarks/results/driving_supervisor_candidates.csv
+    nice -n 19 python studies/driving_supervisor_calibration.py --jobs 2 \\
+        --csv studies/results/driving_supervisor_candidates.csv
 """
 
 from __future__ import annotations
@@ -71,8 +78,9 @@ def run_one(candidate: tuple[float, int], method: str, seed: int, out_dir: str) 
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
-    from shiv.app.config import register_configs, validate
+    from shiv.app.config import register_configs
     from shiv.app.run import run
+    from shiv.app.validation import validate
 
     register_configs()
     GlobalHydra.instance().clear()

@@ -60,10 +60,14 @@ class ArtifactKind(ABC):
         rows: pd.DataFrame,
         out_dir: Path,
         results: pd.DataFrame | None,
-        ablation_text: str,
     ) -> str:
-        """The REPORT section's sentences below its quantity table; ``ablation_text`` is what
-        the ablation table says about this artifact ('' if nothing)."""
+        """The REPORT section's sentences below its quantity table (the report adds what the
+        ablation table says about the artifact after them)."""
+
+    def report_closing(self, entry: Artifact, out_dir: Path) -> str:
+        """What closes the REPORT section after the sentences and the ablation text, e.g. a
+        second figure ('' if nothing)."""
+        return ""
 
     @abstractmethod
     def ablation_numbers(self, frame: pd.DataFrame) -> dict[str, object]:

@@ -30,7 +30,7 @@ from omegaconf import DictConfig
 from sklearn.base import is_classifier
 
 from shiv.app.builders import build_engine, build_env, build_policy, make_selector
-from shiv.app.config import check_method_overrides, schema_method
+from shiv.app.query_selection import BUDGETS, budget_column
 from shiv.app.results import RESULTS_FILE, parameter_columns, selection_row, selector_columns
 from shiv.app.run_identity import (
     config_fingerprint,
@@ -38,6 +38,7 @@ from shiv.app.run_identity import (
     mark_reused,
     write_manifest,
 )
+from shiv.app.validation import check_method_overrides, schema_method
 from shiv.atomic import write_csv_atomic
 from shiv.policies import fit_policy
 from shiv.policies.losses import paper_allowable_loss, surrogate_loss
@@ -45,14 +46,6 @@ from shiv.rollout import policy_controller, rollout
 from shiv.rounds import explain, top_scores
 from shiv.seeding import derive_seed
 from shiv.supervisor import Supervisor, collect_demonstrations, stack_controls
-
-#: The query budgets (percent of the roll-out's states) of the equal-budget comparison.
-BUDGETS: tuple[int, ...] = (1, 2, 5, 8, 10, 15, 20, 30, 40, 50, 65, 80, 100)
-
-
-def budget_column(budget: int) -> str:
-    """The results column of the miss rate at query budget ``budget`` percent."""
-    return f"miss_at_budget_{budget}"
 
 
 def miss_rate(truly_risky: np.ndarray, flagged: np.ndarray) -> float:

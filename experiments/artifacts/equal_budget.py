@@ -41,9 +41,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from shiv.atomic import save_figure_atomic, write_csv_atomic
+from shiv.experiments.artifacts.kind import ArtifactKind
+from shiv.experiments.artifacts.learning_curve import scale_note
+from shiv.experiments.artifacts.style import LOOKS, label, ordered
 from shiv.experiments.io import load_results
-from shiv.experiments.kinds import ArtifactKind
-from shiv.experiments.learning_curve import scale_note
 from shiv.experiments.measures import (
     N_BOOT,
     bootstrap_mean,
@@ -54,25 +55,12 @@ from shiv.experiments.measures import (
     random_control_difference,
     verdict_against,
 )
+from shiv.experiments.numbers import fmt, undefined_performance
 from shiv.experiments.registry import NAN, Artifact, Quantity, Unit, swept_values
-from shiv.experiments.wording import SELECTOR_LABELS, fmt, undefined_performance
 from shiv.params import is_finite_number
 
 #: The reference every selector is compared with at each budget.
 REFERENCE = "random"
-#: The selectors' order in the figure, the CSVs and the report (others follow, by name).
-SELECTOR_ORDER = (
-    "random",
-    "novelty",
-    "shiv",
-    "shiv_code_b",
-    "qbc",
-    "confidence",
-    "mmd",
-    "ensemble",
-    "safedagger",
-    "knn",
-)
 RUN_KEYS = ["method", "budget", "seed"]
 UNIT: Unit = "normalised performance difference"
 #: The figure's two panels: the measure of ``<artifact>_points.csv`` and its axis label.
@@ -82,20 +70,9 @@ PANELS = {
 }
 
 
-def label(selector: str) -> str:
-    """How a selector is named in the figure and the report."""
-    return SELECTOR_LABELS.get(selector, selector)
-
-
 def budget_label(budget: float) -> str:
     """A budget as a percentage without trailing zeros (0.05 -> ``5``), as quantities name it."""
     return f"{round(100 * float(budget), 6):g}"
-
-
-def ordered(selectors: list[str] | np.ndarray) -> list[str]:
-    """``selectors`` in :data:`SELECTOR_ORDER`, unknown ones last by name."""
-    rank = {s: i for i, s in enumerate(SELECTOR_ORDER)}
-    return sorted({str(s) for s in selectors}, key=lambda s: (rank.get(s, len(rank)), s))
 
 
 def with_budget_performance(results: pd.DataFrame) -> pd.DataFrame:
@@ -169,7 +146,7 @@ POINT_COLUMNS += ["labels_mean", "cost_mean"]
 
 
 def _sorted(frame: pd.DataFrame, then: list[str]) -> pd.DataFrame:
-    """``frame`` by selector (:data:`SELECTOR_ORDER`), then by ``then``."""
+    """``frame`` by selector (:data:`shiv.experiments.artifacts.style.ORDER`), then by ``then``."""
     if frame.empty:
         return frame
     rank = {s: i for i, s in enumerate(ordered(frame["selector"].unique()))}
@@ -281,32 +258,6 @@ def against_random(
 
 # --- the figure ---------------------------------------------------------------------------
 
-#: Nine selectors must stay apart: a colour and a marker each (random: dashed black).
-COLOURS = {
-    "random": "black",
-    "novelty": "#1f77b4",
-    "shiv": "#e6750a",
-    "shiv_code_b": "#8c4a00",
-    "qbc": "#2ca02c",
-    "confidence": "#d62728",
-    "mmd": "#17becf",
-    "ensemble": "#9467bd",
-    "safedagger": "#e377c2",
-    "knn": "#7f7f7f",
-}
-MARKERS = {
-    "random": "",
-    "novelty": "o",
-    "shiv": "s",
-    "shiv_code_b": "D",
-    "qbc": "^",
-    "confidence": "v",
-    "mmd": "<",
-    "ensemble": "P",
-    "safedagger": "X",
-    "knn": "*",
-}
-
 
 #: Horizontal spacing of the selectors' points around each budget (percentage points).
 DODGE = 0.45
@@ -334,14 +285,15 @@ def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) 
             # Selectors side by side around each budget, so nine error bars stay apart.
             shift = 0.0 if reference else DODGE * (others.index(selector) - (len(others) - 1) / 2)
             x = 100 * line["budget"] + shift
-            colour = COLOURS.get(selector, "0.5")
+            look = LOOKS.get(selector)
+            colour = look.colour if look else "0.5"
             y = line["mean"] if defined else line["cost_mean"]
             ax.plot(
                 x,
                 y,
                 ls="--" if reference else "-",
                 lw=2.4 if reference else 1.2,
-                marker=MARKERS.get(selector, "o"),
+                marker=look.marker if look else "o",
                 ms=5,
                 color=colour,
                 label=label(selector),
@@ -533,10 +485,8 @@ class EqualBudgetKind(ArtifactKind):
         rows: pd.DataFrame,
         out_dir: Path,
         results: pd.DataFrame | None,
-        ablation_text: str,
     ) -> str:
-        text = report_sentences(out_dir, entry, results)
-        return f"{text}\n\n{ablation_text}" if ablation_text else text
+        return report_sentences(out_dir, entry, results)
 
     def ablation_numbers(self, frame: pd.DataFrame) -> dict[str, object]:
         """No ablation varies an equal-budget artifact: no numbers."""

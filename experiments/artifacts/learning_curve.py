@@ -32,8 +32,9 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from shiv.atomic import save_figure_atomic, write_csv_atomic
+from shiv.experiments.artifacts.kind import ArtifactKind
+from shiv.experiments.artifacts.style import LOOKS
 from shiv.experiments.io import load_results
-from shiv.experiments.kinds import ArtifactKind
 from shiv.experiments.measures import (
     LEVEL_CAP,
     N_BOOT,
@@ -52,21 +53,17 @@ from shiv.experiments.measures import (
     seed_bootstrap,
     verdict_against,
 )
+from shiv.experiments.numbers import against_paper, fmt, num, pct, undefined_performance
 from shiv.experiments.registry import BY_NAME, NAN, Artifact, Quantity, Unit
-from shiv.experiments.wording import fmt, num, pct, undefined_performance, verdict
 from shiv.params import is_finite_number
 from shiv.selectors.shiv_selector import SHIV
 
 #: The paper's thresholds, reported besides the headline level.
 THRESHOLDS = PAPER_THRESHOLDS
-COLOURS = {"dagger": "#1b9e9e", "shiv": "#e6750a", "random": "#7a7a7a"}
-LEGEND = {"random": "random, as many queries as SHIV"}
-METHOD_ORDER = ["dagger", "shiv", "random"]
-
-
-MARKERS = {"dagger": "o", "shiv": "s", "random": "^"}
-#: Drawn first and widest, so a curve lying on another stays visible around it.
-WIDTHS = {"dagger": 3.0, "shiv": 1.6, "random": 1.4}
+#: The learning curves' methods in the order they are drawn (DAgger first, so a curve lying on
+#: its wide line stays visible), each with its row of the style table (random: the control
+#: matched to SHIV's queries).
+CURVE_LOOKS = {"dagger": "dagger", "shiv": "shiv", "random": "random_control"}
 
 
 def scale_note(scale: str) -> str:
@@ -100,7 +97,7 @@ def plot_learning_curves(
     )
     fig = Figure(figsize=(6, 4.2))
     ax = fig.subplots()
-    rank = {m: i for i, m in enumerate(METHOD_ORDER)}
+    rank = {m: i for i, m in enumerate(CURVE_LOOKS)}
     n_seeds = int(curves["n_runs"].max())
     evaluated = "cost_measure" in curves and (curves["cost_measure"] == "eval_cost").any()
     for method in sorted(curves["method"].unique(), key=lambda m: (rank.get(m, 99), m)):
@@ -108,16 +105,17 @@ def plot_learning_curves(
         xs = curve[f"{x}_mean"]
         y = curve[y_col]
         se = curve[se_col]
-        colour = COLOURS.get(str(method))
+        look = LOOKS.get(CURVE_LOOKS.get(str(method), ""))
+        colour = look.colour if look else None
         ls = "--" if method == "random" else "-"
-        name = LEGEND.get(str(method), str(method))
+        name = (look.legend or look.label) if look else str(method)
         ax.plot(
             xs,
             y,
-            marker=MARKERS.get(str(method), "o"),
+            marker=look.marker if look else "o",
             ms=4,
             ls=ls,
-            lw=WIDTHS.get(str(method), 1.5),
+            lw=look.width if look else 1.5,
             color=colour,
             label=f"{name} (n={curve['n_runs'].max()}{_without_labels(curve)})",
         )
@@ -184,9 +182,14 @@ def plot_reduction_curve(curve_csv: Path, reduction_csv: Path, png_path: Path, t
     fig = Figure(figsize=(6, 4))
     ax = fig.subplots()
     x = curve["threshold"]
-    ax.plot(x, 100 * curve["reduction"], marker="o", ms=3, color=COLOURS["shiv"])
+    ax.plot(x, 100 * curve["reduction"], marker="o", ms=3, color=LOOKS["shiv"].colour)
     ax.fill_between(
-        x, 100 * curve["ci_low"], 100 * curve["ci_high"], color=COLOURS["shiv"], alpha=0.2, lw=0
+        x,
+        100 * curve["ci_low"],
+        100 * curve["ci_high"],
+        color=LOOKS["shiv"].colour,
+        alpha=0.2,
+        lw=0,
     )
     ax.axhline(0, color="k", lw=1)
     if pd.notna(head["threshold"]):
@@ -492,7 +495,7 @@ def reduction_sentence(row: pd.Series, reduction_csv: Path, results: pd.DataFram
         f"{fmt(row['ours'], unit)} fewer labels than DAgger ({head['labels_shiv']:.0f} vs "
         f"{head['labels_dagger']:.0f}{interval}; paper: {fmt(row['paper'], unit)})"
     )
-    v = verdict(row)
+    v = against_paper(row)
     if is_finite_number(row["ci_low"]) and not row["ci_low"] <= row["ours"] <= row["ci_high"]:
         share = head.get("boot_defined", float("nan"))
         defined = f" {100 * share:.0f} %" if is_finite_number(share) else " some"
@@ -677,7 +680,6 @@ class LearningCurveKind(ArtifactKind):
         rows: pd.DataFrame,
         out_dir: Path,
         results: pd.DataFrame | None,
-        ablation_text: str,
     ) -> str:
         sentence = reduction_sentence(
             rows.iloc[0], out_dir / f"{entry.name}_reduction.csv", results
@@ -686,12 +688,13 @@ class LearningCurveKind(ArtifactKind):
             sentence += f"\n\n{text}"
         if text := task_sentence(entry, rows, results):
             sentence += f"\n\n{text}"
-        if ablation_text:
-            sentence += f"\n\n{ablation_text}"
+        return sentence
+
+    def report_closing(self, entry: Artifact, out_dir: Path) -> str:
         curve_png = out_dir / f"{entry.name}_reduction_curve.png"
         if curve_png.is_file():
-            sentence += f"\n\n![{entry.title}: reduction against the threshold]({curve_png.name})"
-        return sentence
+            return f"![{entry.title}: reduction against the threshold]({curve_png.name})"
+        return ""
 
     def ablation_numbers(self, frame: pd.DataFrame) -> dict[str, object]:
         return headline_numbers(frame)

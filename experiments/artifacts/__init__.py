@@ -1,7 +1,7 @@
 """The paper's artifacts by name, each built by its kind's strategy object.
 
 :data:`KINDS` maps a registry entry's ``kind`` (:mod:`shiv.experiments.registry`) to its
-:class:`~shiv.experiments.kinds.ArtifactKind`; :func:`kind_of` is how the summary, the report,
+:class:`~shiv.experiments.artifacts.kind.ArtifactKind`; :func:`kind_of` is how the summary, the report,
 the ablation table and the reproduction's plan ask an artifact what to do, and
 :func:`aggregate` builds one artifact from its sweep's saved results.
 """
@@ -12,14 +12,14 @@ from pathlib import Path
 
 import pandas as pd
 
-from shiv.experiments.equal_budget import EQUAL_BUDGET
-from shiv.experiments.kinds import ArtifactKind
-from shiv.experiments.learning_curve import LEARNING_CURVE
-from shiv.experiments.query_selection_figure import QUERY_SELECTION
+from shiv.experiments.artifacts.equal_budget import EQUAL_BUDGET
+from shiv.experiments.artifacts.kind import ArtifactKind
+from shiv.experiments.artifacts.learning_curve import LEARNING_CURVE
+from shiv.experiments.artifacts.query_selection import QUERY_SELECTION
+from shiv.experiments.artifacts.sigma_procedure import SIGMA_PROCEDURE
+from shiv.experiments.artifacts.sigma_table import SIGMA_TABLE
 from shiv.experiments.registry import Artifact
 from shiv.experiments.registry import artifact as registry_entry
-from shiv.experiments.sigma_procedure import SIGMA_PROCEDURE
-from shiv.experiments.sigma_table import SIGMA_TABLE
 
 #: Every kind of artifact, by the name a registry entry gives as its ``kind``.
 KINDS: dict[str, ArtifactKind] = {

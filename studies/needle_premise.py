@@ -1,12 +1,17 @@
-"""Premise check for the needle domain (paper Fig. 5): D0-only policy vs DAgger vs supervisor.
+"""Justifies the needle's D0 (three demonstrations) and policy (``KernelRidge``): the D0 policy
+falls short of the supervisor and DAgger closes the gap (paper Fig. 5's premise). Re-run it
+with ``python studies/needle_premise.py --seeds 5000 5001 5002 5003 5004 --iters 20``
+(development starts).
+
+Premise check for the needle domain (paper Fig. 5): D0-only policy vs DAgger vs supervisor.
 
 Builds D0 from 3 demonstrations of ``demo_horizon`` steps, fits KernelRidge, rolls the
 policy out, then runs DAgger (:class:`shiv.OnlineLearner` with :class:`shiv.AskAlways`:
 label every visited state with the expert, aggregate, refit) and prints the final distance
 per iteration, next to the supervisor's over 5 roll-outs, and the means over the seeds.
 
-    python benchmarks/needle_premise.py --seeds 0 1 2 3 4 --iters 20
-    python benchmarks/needle_premise.py --seeds 0 --iters 2 --policies rbf       # quick
+    python studies/needle_premise.py --seeds 5000 5001 5002 5003 5004 --iters 20
+    python studies/needle_premise.py --seeds 5000 --iters 2 --policies rbf       # quick
 """
 
 from __future__ import annotations
@@ -44,7 +49,7 @@ def run(seed: int, make_policy, iters: int, env_kwargs: dict) -> tuple[float, li
 def main() -> None:
     """Print per-setting mean curves over the given seeds."""
     parser = argparse.ArgumentParser()
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[5000, 5001, 5002, 5003, 5004])
     parser.add_argument("--iters", type=int, default=20)
     parser.add_argument("--policies", nargs="+", default=["linear", "rbf"])
     parser.add_argument("--env", type=json.loads, default={}, help="NeedleEnv kwargs as JSON")

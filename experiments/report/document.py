@@ -16,14 +16,14 @@ from pathlib import Path
 import pandas as pd
 
 from shiv.atomic import write_text_atomic
-from shiv.experiments.ablations import eps_sentence
-from shiv.experiments.ablations import to_markdown as ablation_markdown
 from shiv.experiments.artifacts import kind_of
-from shiv.experiments.findings import findings_section
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import MIN_RELATIVE_SPAN, N_BOOT
 from shiv.experiments.registry import ARTIFACTS, BY_NAME
-from shiv.experiments.wording import quantity_table
+from shiv.experiments.report.ablations import eps_sentence
+from shiv.experiments.report.ablations import to_markdown as ablation_markdown
+from shiv.experiments.report.findings import findings_section
+from shiv.experiments.report.wording import quantity_table
 
 SCALE_NOTE = {
     "quick": (
@@ -54,14 +54,18 @@ def artifact_section(
     ablations: pd.DataFrame | None = None,
 ) -> str:
     """The report section of one artifact: its figure or table, numbers and its kind's
-    sentences (:meth:`shiv.experiments.kinds.ArtifactKind.report_text`), then its setup."""
+    sentences (:meth:`shiv.experiments.artifacts.kind.ArtifactKind.report_text`), then its setup."""
     facts = run_facts(results)
     entry = BY_NAME[artifact]
     kind = kind_of(entry)
     parts = [f"## {entry.title}", "", kind.report_figure(entry, out_dir)]
     parts += ["", quantity_table(rows), ""]
-    ablation_text = eps_sentence(ablations, artifact) if ablations is not None else ""
-    parts.append(kind.report_text(entry, rows, out_dir, results, ablation_text))
+    text = [kind.report_text(entry, rows, out_dir, results)]
+    if ablations is not None and (ablation_text := eps_sentence(ablations, artifact)):
+        text.append(ablation_text)
+    if closing := kind.report_closing(entry, out_dir):
+        text.append(closing)
+    parts.append("\n\n".join(text))
     if facts["n_seeds"]:
         parts += ["", entry.setup.format(**facts)]
         sizes = [f"{facts['n_seeds']} seeds"]
@@ -82,7 +86,7 @@ def write_report(
     not_rerun: list[str] | None = None,
 ) -> Path:
     """Write ``REPORT.md`` into ``out_dir`` (atomically) for the artifacts in ``summary``:
-    the title and how to read it, the Findings (:func:`shiv.experiments.findings.findings_section`),
+    the title and how to read it, the Findings (:func:`shiv.experiments.report.findings.findings_section`),
     the summary table, each artifact's section, then the ablation table.
 
     ``not_rerun`` names the sweeps that failed in this reproduction: the report says so at

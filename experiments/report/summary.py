@@ -2,7 +2,7 @@
 
 Columns ``artifact, quantity, unit, paper, ours, ci_low, ci_high, scale``. The quantities, their
 units and the paper's values come from each artifact's kind
-(:meth:`shiv.experiments.kinds.ArtifactKind.quantities`):
+(:meth:`shiv.experiments.artifacts.kind.ArtifactKind.quantities`):
 
 - ``{driving,grasping,needle}_query_reduction``: the headline, 1 - L_SHIV / L_DAgger at the
   highest normalised performance both mean curves reach, capped at 0.95 (a fraction), with

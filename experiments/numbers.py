@@ -1,8 +1,9 @@
-"""How the report writes numbers: one rule for "is there a value", the formatting of each
-``summary.csv`` unit, and the verdict of our value against the paper's.
+"""How the reproduction writes a number: one rule for "is there a value", the formatting of
+each ``summary.csv`` unit, and where our value stands against the paper's.
 
-Shared by every artifact kind's report sentences (:mod:`shiv.experiments.kinds`) and by the
-report itself (:mod:`shiv.experiments.report`).
+The vocabulary every layer shares: the artifact kinds' sentences
+(:mod:`shiv.experiments.artifacts`), the report's tables and Findings
+(:mod:`shiv.experiments.report.document`).
 """
 
 from __future__ import annotations
@@ -14,15 +15,9 @@ from shiv.experiments.measures import (
     NO_INTERVAL,
     can_normalise,
     normalisation_constants,
-    verdict_against,
 )
-from shiv.experiments.registry import ARTIFACTS, Unit
+from shiv.experiments.registry import Unit
 from shiv.params import is_finite_number
-
-#: How each Fig. 6 selector is named in sentences (the registry's bar labels), and random.
-SELECTOR_LABELS: dict[str, str] = {
-    name: selector.label for entry in ARTIFACTS for name, selector in entry.selectors.items()
-} | {"random": "Random", "shiv_code_b": "SHIV (authors' code B)"}
 
 
 def fmt(value: float, unit: Unit) -> str:
@@ -74,21 +69,13 @@ def num(x: object, digits: int = 2) -> str:
     return "n/a" if not is_finite_number(x) else f"{float(x):.{digits}f}"  # type: ignore[arg-type]
 
 
-def verdict(row: pd.Series) -> str:
-    """Where our value stands against the paper's: within our interval, or how far off."""
+def against_paper(row: pd.Series) -> str:
+    """Where a ``summary.csv`` row's value stands against the paper's: within our interval,
+    or how far off (a row without a paper value says so)."""
     paper, ours, low, high = row["paper"], row["ours"], row["ci_low"], row["ci_high"]
-    q, unit = row["quantity"], row["unit"]
+    unit = row["unit"]
     if not is_finite_number(ours):
         return "not measured"
-    if "_budget_" in q and q.endswith("_minus_random"):
-        # <domain>_budget_<b>_<selector>_minus_random: the selector against random at b.
-        selector = q.split("_budget_", 1)[1].removesuffix("_minus_random").split("_", 1)[1]
-        return verdict_against(low, high, SELECTOR_LABELS.get(selector, selector), "random")
-    if q.endswith("_shiv_minus_random"):
-        return verdict_against(low, high, "SHIV", "random")
-    if q.startswith("fig6_beats_random_"):
-        name = SELECTOR_LABELS.get(q.removeprefix("fig6_beats_random_"), "the selector")
-        return verdict_against(low, high, name, "random")
     if not is_finite_number(paper):
         return "no paper value"
     scale = str(row.get("scale", "paper"))
@@ -103,23 +90,6 @@ def verdict(row: pd.Series) -> str:
         return "paper within our 95 % interval"
     side = "lower" if ours < paper else "higher"
     return f"{points(ours - paper, unit)} {side}, paper outside our 95 % interval"
-
-
-def quantity_table(rows: pd.DataFrame) -> str:
-    """A Markdown table of quantities: paper, ours, interval, verdict."""
-    lines = ["| quantity | paper | ours | 95 % interval | comparison |", "|---|---:|---:|---:|---|"]
-    for _, row in rows.iterrows():
-        q, unit = row["quantity"], row["unit"]
-        interval = (
-            f"[{fmt(row['ci_low'], unit)}, {fmt(row['ci_high'], unit)}]"
-            if is_finite_number(row["ci_low"]) and is_finite_number(row["ours"])
-            else "n/a"
-        )
-        lines.append(
-            f"| `{q}` | {fmt(row['paper'], unit)} | {fmt(row['ours'], unit)} | {interval} "
-            f"| {verdict(row)} |"
-        )
-    return "\n".join(lines)
 
 
 def undefined_performance(results: pd.DataFrame | None) -> str | None:

@@ -1,4 +1,10 @@
-"""How much the evaluation episodes narrow a learning curve's band, measured on saved runs.
+"""Decides ``domain.eval_episodes`` (needle 5, driving 2, grasping 10): the band each number of
+evaluation episodes gives a learning curve against its time, measured with DAgger and SHIV
+on development seeds (docs/domains.md, "Evaluation episodes"; its table is
+``studies/results/eval_episode_bands.csv``). Re-run it on saved sweeps with
+``python studies/eval_episode_bands.py <sweep dir> ...``.
+
+How much the evaluation episodes narrow a learning curve's band, measured on saved runs.
 
 A learning curve's band is 1.96 standard errors over seeds of the mean normalised performance
 per method and iteration. Runs made with ``eval_episodes=k`` carry three measurements of the
@@ -15,7 +21,7 @@ Each is normalised by its own C_base and C_sup (iteration 0's and the supervisor
 the same measurement), as the figures normalise. Prints one row per sweep and method: the
 mean band half-width over the online iterations under each measurement, and the ratios.
 
-    python benchmarks/eval_episode_bands.py outputs/bands/needle outputs/bands/driving
+    python studies/eval_episode_bands.py outputs/bands/needle outputs/bands/driving
 """
 
 from __future__ import annotations

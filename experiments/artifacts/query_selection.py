@@ -34,16 +34,17 @@ from matplotlib.figure import Figure
 from shiv.app.config import METHOD_SCHEMAS
 from shiv.app.query_selection import BUDGETS, budget_column
 from shiv.atomic import save_figure_atomic, write_csv_atomic
+from shiv.experiments.artifacts.kind import ArtifactKind
+from shiv.experiments.artifacts.style import label as selector_label
 from shiv.experiments.io import load_results
-from shiv.experiments.kinds import ArtifactKind
 from shiv.experiments.measures import (
     bootstrap_mean,
     bootstrap_rng,
     standard_error,
     verdict_against,
 )
+from shiv.experiments.numbers import fmt, points
 from shiv.experiments.registry import BY_NAME, NAN, Artifact, Quantity, Selector, Unit
-from shiv.experiments.wording import fmt, points
 from shiv.params import is_finite_number
 
 #: The selectors in the paper's order of bars, with its miss rates (the registry's entry).
@@ -51,7 +52,6 @@ SELECTORS = BY_NAME["fig6_query_selection"].selectors
 #: The random control's name: it flags a share q of the states whatever they are.
 RANDOM = "random"
 #: How each selector is labelled; the random control besides the compared selectors.
-LABELS = {name: selector.label for name, selector in SELECTORS.items()} | {RANDOM: "Random"}
 #: The budgets (percent of the roll-out's states) at which ``summary.csv`` gives every
 #: selector's miss rate; each is one of the runs' :data:`shiv.app.query_selection.BUDGETS`.
 EQUAL_BUDGETS: tuple[int, ...] = (5, 10, 20)
@@ -209,7 +209,7 @@ def plot_query_selection(csv_path: Path, png_path: Path) -> Path:
     """Miss rates (ours, random at the same query rate, paper) and the query rate split by
     what made each selector flag, drawn from the summary CSV."""
     summary = pd.read_csv(csv_path)
-    labels = [LABELS.get(s, s) for s in summary["selector"]]
+    labels = [selector_label(s) for s in summary["selector"]]
     x = np.arange(len(summary))
     fig = Figure(figsize=(11, 4.2))
     left, right = fig.subplots(1, 2)
@@ -288,7 +288,7 @@ def _budget_panel(
     """One panel of :func:`plot_budget_curves`: ``names``' lines, bands and own-rule points."""
     for name in names:
         line = curves[(curves["selector"] == name) & curves["miss_mean"].notna()]
-        label = LABELS.get(name, name)
+        label = selector_label(name)
         if len(line):
             mean, se = line["miss_mean"].to_numpy(float), line["miss_se"].to_numpy(float)
             ax.plot(line["budget"], mean, marker=".", color=colour[name], label=label)
@@ -478,7 +478,7 @@ def fig6_sentence(rows: pd.DataFrame, entry: Artifact = BY_NAME["fig6_query_sele
         interval = (
             f" [{r['ci_low']:+.1f}, {r['ci_high']:+.1f}]" if is_finite_number(r["ci_low"]) else ""
         )
-        label = LABELS.get(name, name)
+        label = selector_label(name)
         against.append(
             f"{label} {r['ours']:+.1f}{interval}: "
             f"{verdict_against(r['ci_low'], r['ci_high'], label, 'random')}"
@@ -523,7 +523,7 @@ def equal_budget_sentence(
         row = by_name.loc[f"{p}_miss_auc_{name}"]
         if not is_finite_number(row["ours"]):
             continue
-        label = LABELS.get(name, name)
+        label = selector_label(name)
         low, high = random_auc["ours"] - row["ci_high"], random_auc["ours"] - row["ci_low"]
         aucs.append(
             f"{label} {fmt(row['ours'], 'percent')}{_interval(row)} "
@@ -538,7 +538,7 @@ def equal_budget_sentence(
         if cells:
             name = min(cells, key=cells.__getitem__)
             best.append(
-                f"at {b} % {LABELS.get(name, name)} misses {fmt(cells[name], 'percent')} "
+                f"at {b} % {selector_label(name)} misses {fmt(cells[name], 'percent')} "
                 f"(random {fmt(100.0 - b, 'percent')})"
             )
     budgets = f"{BUDGETS[0]}-{BUDGETS[-1]} %"
@@ -593,12 +593,11 @@ class QuerySelectionKind(ArtifactKind):
         rows: pd.DataFrame,
         out_dir: Path,
         results: pd.DataFrame | None,
-        ablation_text: str,
     ) -> str:
         text = fig6_sentence(rows, entry)
         if budgets := equal_budget_sentence(rows, entry):
             text += f"\n\n{budgets}"
-        return text + (f"\n\n{ablation_text}" if ablation_text else "")
+        return text
 
     def ablation_numbers(self, frame: pd.DataFrame) -> dict[str, object]:
         return {"n_seeds": int(frame["seed"].nunique())}

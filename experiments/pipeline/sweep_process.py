@@ -1,4 +1,4 @@
-"""``python -m shiv.experiments.sweep_process -m ...``: ``shiv-run`` as a reproduction's sweep.
+"""``shiv-run -m`` as one sweep of a reproduction, its workers killed with it.
 
 The reproduction starts each sweep as the leader of its own process group, and asks the
 kernel to send it SIGTERM when the reproduction dies, however it dies (even ``kill -9``).

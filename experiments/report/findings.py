@@ -18,11 +18,12 @@ import re
 
 import pandas as pd
 
-from shiv.experiments.ablations import BY_NAME as ABLATIONS_BY_NAME
-from shiv.experiments.learning_curve import AUDIT_REASONS
+from shiv.experiments.artifacts.learning_curve import AUDIT_REASONS
+from shiv.experiments.artifacts.style import label
 from shiv.experiments.measures import NO_INTERVAL, verdict_against
+from shiv.experiments.numbers import fmt
 from shiv.experiments.registry import ARTIFACTS, BY_NAME, Artifact
-from shiv.experiments.wording import SELECTOR_LABELS, fmt
+from shiv.experiments.report.ablations import BY_NAME as ABLATIONS_BY_NAME
 from shiv.params import is_finite_number
 
 #: The per-iteration budgets (percent of a roll-out's states) of the equal-budget curves.
@@ -30,11 +31,6 @@ EQUAL_BUDGETS = (5, 15, 40)
 #: The selectors compared at equal budgets, in the order the text lists them; rows of other
 #: selectors found in ``summary.csv`` follow in the order of their names.
 SELECTORS = ("novelty", "shiv", "shiv_code_b", "qbc", "confidence", "ensemble", "safedagger", "knn")
-#: How the text names a selector.
-LABELS: dict[str, str] = SELECTOR_LABELS | {
-    "shiv": "SHIV",
-    "shiv_code_b": "SHIV (authors' code B)",
-}
 #: How the text names each of SHIV's flag reasons.
 REASON_LABELS: dict[str, str] = {
     "outside_g_s": "g_s's flags (outside g_s only)",
@@ -138,16 +134,16 @@ def equal_budget_sentence(summary: pd.DataFrame, prefix: str) -> str:
             parts.append(f"at {b} %: {'not measured' if present else 'not run'}")
             continue
         best = max(rows, key=lambda s: float(rows[s]["ours"]))
-        label = LABELS.get(best, best)
+        best_label = label(best)
         r = rows[best]
-        beating = [LABELS.get(s, s) for s, x in rows.items() if x["ci_low"] > 0]
+        beating = [label(s) for s, x in rows.items() if x["ci_low"] > 0]
         others = (
             f"{len(beating)} of {len(rows)} selectors beat random ({', '.join(beating)})"
             if beating
             else f"no selector of {len(rows)} beats random"
         )
         parts.append(
-            f"at {b} %: best {label}, {value(r)}, {against_random(r['ci_low'], r['ci_high'])} "
+            f"at {b} %: best {best_label}, {value(r)}, {against_random(r['ci_low'], r['ci_high'])} "
             f"(`{r['quantity']}`); {others}"
         )
     return (
@@ -245,12 +241,12 @@ def fig6_finding(summary: pd.DataFrame, entry: Artifact = BY_NAME["fig6_query_se
         done = "Not run" if random is None else "Not measured"
         return head + f"{done} (`{p}_miss_auc_<selector>`)."
     best = min(rows, key=lambda s: float(rows[s]["ours"]))
-    r, label = rows[best], LABELS.get(best, best)
+    r, best_label = rows[best], label(best)
     low, high = random["ours"] - r["ci_high"], random["ours"] - r["ci_low"]
     return head + (
-        f"Fewest truly risky states missed, averaged over the budgets: {label}, {value(r)} "
+        f"Fewest truly risky states missed, averaged over the budgets: {best_label}, {value(r)} "
         f"(`{r['quantity']}`) against random's {fmt(random['ours'], random['unit'])} "
-        f"(`{p}_miss_auc_random`): {verdict_against(low, high, label, 'random')}."
+        f"(`{p}_miss_auc_random`): {verdict_against(low, high, best_label, 'random')}."
     )
 
 

@@ -1,4 +1,10 @@
-"""Calibrate the driving domain with DAgger alone, on development tracks (5000-5999) only.
+"""Decides the driving domain's open settings with DAgger alone: the noiseless car
+(``domain.env.heading_noise_deg=0``), the north-up view (``domain.env.view``) and D0's 300
+frames (``domain.demo_horizon``), each chosen by DAgger's learning curve on development
+tracks 5000-5019 (docs/domains.md, "Where each default comes from"). Re-run it with
+``python studies/driving_calibration.py --seeds 5000-5019 --jobs 2 --name <label> <overrides>``.
+
+Calibrate the driving domain with DAgger alone, on development tracks (5000-5999) only.
 
 Runs ``method=dagger`` (the paper's setting otherwise: linear SVM C = 0.01, 6 iterations,
 700-frame roll-outs) on each development track for the given overrides, through
@@ -15,7 +21,7 @@ in two forms, each with its standard error over tracks:
 
 The evaluation seeds (0-39, 1000-1049) are refused: any seed outside 5000-5999 is.
 
-    python benchmarks/driving_calibration.py --seeds 5000-5019 --jobs 2 \\
+    python studies/driving_calibration.py --seeds 5000-5019 --jobs 2 \\
         --name car_north domain.env.view=car_north domain.demo_horizon=1200
 
 Results of each run go to ``<--out>/<--name>/seed<seed>`` (a finished run with the same
@@ -67,8 +73,9 @@ def run_seed(seed: int, overrides: list[str], out_dir: str) -> pd.DataFrame:
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
-    from shiv.app.config import register_configs, validate
+    from shiv.app.config import register_configs
     from shiv.app.run import run
+    from shiv.app.validation import validate
 
     register_configs()
     GlobalHydra.instance().clear()

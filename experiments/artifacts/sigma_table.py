@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 
 from shiv.atomic import write_csv_atomic, write_text_atomic
+from shiv.experiments.artifacts.kind import MarkdownTableKind
 from shiv.experiments.io import load_results
-from shiv.experiments.kinds import MarkdownTableKind
 from shiv.experiments.measures import (
     N_BOOT,
     bootstrap_mean,
@@ -27,8 +27,8 @@ from shiv.experiments.measures import (
     standard_error,
     with_performance,
 )
+from shiv.experiments.numbers import fmt, num, undefined_performance
 from shiv.experiments.registry import BY_NAME, NAN, Artifact, Quantity, swept_values
-from shiv.experiments.wording import fmt, num, undefined_performance
 from shiv.params import is_finite_number
 
 SIGMA = "method.sigma"
@@ -342,13 +342,12 @@ class SigmaTableKind(MarkdownTableKind):
         rows: pd.DataFrame,
         out_dir: Path,
         results: pd.DataFrame | None,
-        ablation_text: str,
     ) -> str:
         text = table1_sentence(rows, results)
         summary = summarise(results, entry.paper_table) if results is not None else None
         if summary is not None and (regimes := regime_sentence(summary, entry.paper_table)):
             text += f"\n\n{regimes}"
-        return text + (f"\n\n{ablation_text}" if ablation_text else "")
+        return text
 
     def ablation_numbers(self, frame: pd.DataFrame) -> dict[str, object]:
         summary = summarise(frame)

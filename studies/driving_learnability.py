@@ -1,4 +1,9 @@
-"""Driving domain check: is the task learnable by a linear SVM, and does DAgger help?
+"""Justifies driving's policy, the paper's ``LinearSVC(C=0.01)`` on raw HOG features
+(``policy=linear_svm``): the task is learnable by it and DAgger's labels help (paper Fig. 3's
+premise). Re-run it with ``python studies/driving_learnability.py --tracks 5000 5001 5002
+--iterations 4 --scale both`` (development tracks).
+
+Driving domain check: is the task learnable by a linear SVM, and does DAgger help?
 
 For each track: D0 = the supervisor driving ``--demo-frames`` frames; then DAgger
 (:class:`shiv.OnlineLearner` with :class:`shiv.AskAlways`, paper Sec. V): fit
@@ -7,8 +12,8 @@ state with the supervisor, aggregate, refit, for ``--iterations`` labelled itera
 the evaluated last one (paper Fig. 3's premise). Also prints the supervisor's and constant
 policies' crashes on the first roll-out's seed, and timings.
 
-    python benchmarks/driving_learnability.py --tracks 0 1 2 --iterations 4 --scale both
-    python benchmarks/driving_learnability.py --tracks 0 --iterations 1 --demo-frames 200 \
+    python studies/driving_learnability.py --tracks 5000 5001 5002 --iterations 4 --scale both
+    python studies/driving_learnability.py --tracks 5000 --iterations 1 --demo-frames 200 \
         --horizon 150 --scale raw                                    # quick
 """
 
@@ -103,7 +108,7 @@ def parse_setting(item: str) -> tuple[str, object]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--tracks", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--tracks", type=int, nargs="+", default=[5000, 5001, 5002])
     parser.add_argument("--iterations", type=int, default=4)
     parser.add_argument("--demo-frames", type=int, default=1200)
     parser.add_argument("--horizon", type=int, default=700)

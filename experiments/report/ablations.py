@@ -36,16 +36,16 @@ import pandas as pd
 
 from shiv.atomic import write_csv_atomic
 from shiv.experiments.artifacts import kind_of
+from shiv.experiments.artifacts.learning_curve import describe
 from shiv.experiments.io import load_results
-from shiv.experiments.learning_curve import describe
 from shiv.experiments.measures import (
     N_BOOT,
     bootstrap_rng,
     random_control_difference,
     verdict_against,
 )
+from shiv.experiments.numbers import fmt, num
 from shiv.experiments.registry import LEARNING_CURVES
-from shiv.experiments.wording import fmt, num
 from shiv.params import is_finite_number
 
 
@@ -295,7 +295,7 @@ def random_numbers(
 
 def headline_numbers(frame: pd.DataFrame, artifact: str) -> dict[str, object]:
     """The numbers an ablation row reports for ``frame`` (one variant), as the kind of
-    ``artifact`` gives them (:meth:`shiv.experiments.kinds.ArtifactKind.ablation_numbers`)."""
+    ``artifact`` gives them (:meth:`shiv.experiments.artifacts.kind.ArtifactKind.ablation_numbers`)."""
     return kind_of(artifact).ablation_numbers(frame)
 
 

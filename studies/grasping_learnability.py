@@ -1,4 +1,10 @@
-"""Learnability check of the grasping domain: DAgger with KernelRidge(kernel='rbf').
+"""Justifies grasping's observation units (``domain.env.position_unit=4``,
+``domain.env.joint_angle_unit=0.05``): ``KernelRidge(kernel='rbf')`` with scikit-learn's
+default gamma learns from these units and nothing from raw table units and radians. Re-run it
+with ``python studies/grasping_learnability.py --seeds 5000 5001 5002 5003 --iterations 7``
+(development trials).
+
+Learnability check of the grasping domain: DAgger with KernelRidge(kernel='rbf').
 
 D0 = one demonstration; then DAgger (:class:`shiv.OnlineLearner` with
 :class:`shiv.AskAlways`, paper Sec. V, VI-A.2): each iteration fits the policy, rolls it
@@ -6,8 +12,8 @@ out once (beta = 0) on a fresh target pose, labels every visited state with the 
 aggregates, refits; the last iteration is evaluated only. Prints the roll-out cost per
 iteration (the D0 policy first) for each seed, with raw and with standardised observations.
 
-    python benchmarks/grasping_learnability.py --seeds 0 1 2 3 --iterations 7
-    python benchmarks/grasping_learnability.py --seeds 0 --iterations 2 --scaling raw  # quick
+    python studies/grasping_learnability.py --seeds 5000 5001 5002 5003 --iterations 7
+    python studies/grasping_learnability.py --seeds 5000 --iterations 2 --scaling raw  # quick
 """
 
 from __future__ import annotations
@@ -37,7 +43,7 @@ def dagger(seed: int, iterations: int, scaled: bool, horizon: int, **env_kwargs)
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[5000, 5001, 5002, 5003])
     parser.add_argument("--iterations", type=int, default=7, help="labelled iterations")
     parser.add_argument("--horizon", type=int, default=200)
     parser.add_argument("--scaling", choices=["raw", "standardised", "both"], default="both")
