@@ -3,7 +3,7 @@
 The smallest example of the :class:`shiv.domains.base.ShivEnv` contract (a Gymnasium
 environment plus ``expert_action``, ``demo_action``, ``get_state``/``set_state`` and
 ``episode_cost``); the README's and docs/library.md's examples run DAgger and SHIV on it, and
-the learner tests and the behaviour test (tests/test_point_reach_behaviour.py) use it.
+the learner tests and the behaviour test (tests/library/test_point_reach_behaviour.py) use it.
 """
 
 from __future__ import annotations

@@ -293,10 +293,10 @@ class OnlineLearner:
         written by other settings or another D0 is refused; it is a pickle, so load only
         your own. ``checkpoint_every_s``: the checkpoint is written after the first
         iteration that ends at least this many seconds after the last one was written (or
-        learning started); 0 writes it after every iteration. With a checkpoint and a
-        flushed results file after every iteration a paper-scale SHIV run took 1.4x
-        (driving) and 1.9x (needle) its time with an interval of 30 s, and most such runs
-        are shorter than a minute, which a stop would simply run again.
+        learning started); 0 writes it after every iteration. An interval keeps the
+        checkpoint's cost a small share of a run (measured by
+        ``benchmarks/bench_checkpoint_interval.py``, BENCHMARKS.md), and a run stopped before
+        its first checkpoint simply runs again.
         """
         check_real(checkpoint_every_s, "checkpoint_every_s", low=0.0, closed="left")
         self._check_settings()

@@ -74,7 +74,7 @@ def policy_controller(policy: Any) -> Callable[[np.ndarray], Any]:
     and for ``KernelRidge(kernel="rbf")`` (the needle's and grasping's) the controller does
     scikit-learn's arithmetic itself: the same operations in the same order on the same
     arrays, so the same control, without the input validation that costs many times the
-    arithmetic for a single state (a needle run spent 60 % of its time in ``predict``).
+    arithmetic for a single state (``benchmarks/bench_controller.py``).
     Any other estimator is called through ``predict``.
     """
     if type(policy) in LINEAR_CLASSIFIERS and not sparse.issparse(policy.coef_):

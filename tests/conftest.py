@@ -25,7 +25,7 @@ threadpool_limits(1)
 sys.path.insert(0, str(Path(__file__).parent))
 
 # The labelling-window tests need the optional extra (pip install -e '.[human]').
-collect_ignore = [] if importlib.util.find_spec("pygame") else ["test_human_supervisor.py"]
+collect_ignore = [] if importlib.util.find_spec("pygame") else ["app/test_human_supervisor.py"]
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 
 

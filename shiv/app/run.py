@@ -198,10 +198,10 @@ def supervisor_eval_cost(cfg: DictConfig, env: ShivEnv) -> float:
 class DurableResults:
     """``on_iteration`` of the learner: results.csv rewritten atomically after each
     iteration, so a run stopped at any moment keeps every iteration it finished. They are
-    flushed to the disk (``fsync``) only with ``flush``, as when a person labels: each flush
-    took 0.1-0.2 s on this project's machine, about a tenth of a paper-scale run, and after
-    a crash of the machine a scripted run starts afresh anyway (its checkpoint is not
-    flushed); the finished run's results.csv always is.
+    flushed to the disk (``fsync``) only with ``flush``, as when a person labels: a flush
+    per iteration is a noticeable share of a scripted run (BENCHMARKS.md, "The checkpoint
+    interval"), and after a crash of the machine a scripted run starts afresh anyway (its
+    checkpoint is not flushed); the finished run's results.csv always is.
 
     Resumed, the rows of the iterations finished before come first, from the partial
     results.csv of the same config (the learner does not report them again).

@@ -2,7 +2,8 @@
 
 The fingerprint hashes every resolved config value that can change a result (bookkeeping
 such as the output directory or the progress bar excluded) together with the source of the
-``shiv`` package, so a code change re-runs too. ``results.csv`` carries it in a
+code that computes a run's results (the library and the application), so a code change
+re-runs too. ``results.csv`` carries it in a
 ``config_hash`` column. A run is *finished* only when its manifest (``manifest.json``,
 written atomically as the run's very last step, after the results and the pictures) names
 the same config hash, the row count and the SHA-256 of the ``results.csv`` beside it, and
@@ -54,12 +55,29 @@ EXACT_FLOATS: dict[str, str] = (
 )
 
 
+#: Subpackages of ``shiv`` that compute no run's results: the configs (their values enter the
+#: fingerprint resolved, :func:`config_fingerprint`) and the reproduction layer, which
+#: launches and aggregates runs. A wheel ships both inside ``shiv/``; an editable install maps
+#: them from ``conf/`` and ``experiments/``. Leaving them out gives the same fingerprint
+#: either way.
+NOT_RUN_CODE = ("conf", "experiments")
+
+
+def run_code_files(root: Path) -> list[Path]:
+    """The Python sources below the package directory ``root`` that compute a run's results:
+    all but those of :data:`NOT_RUN_CODE`, in a fixed order."""
+    return sorted(
+        path for path in root.rglob("*.py") if path.relative_to(root).parts[0] not in NOT_RUN_CODE
+    )
+
+
 @cache
 def code_fingerprint() -> str:
-    """A hash of every Python source file of the installed ``shiv`` package."""
+    """A hash of the source of the code that computes a run's results (the library and the
+    application, :func:`run_code_files`), the same in an editable and in a wheel install."""
     root = Path(shiv.__file__).parent
     digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
+    for path in run_code_files(root):
         digest.update(path.relative_to(root).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()

@@ -108,9 +108,8 @@ class KernelEngine:
     * ``refit``: the scale is estimated on ``X``. Squared distances between standardised rows
       depend on the scale only (the RBF kernel is translation invariant), so if it is
       bitwise the held one the frozen path above runs (the held centre is kept). Otherwise
-      every row of ``X`` is standardised anew and the whole distance matrix recomputed (on
-      the driving compact HOG, d = 2,025, n = 5,500: 0.7-2 s on this shared 2-core machine,
-      ``benchmarks/bench_refit.py``); the engine then holds exactly ``X`` (a prefix fit
+      every row of ``X`` is standardised anew and the whole distance matrix recomputed (its
+      cost: ``benchmarks/bench_refit.py``); the engine then holds exactly ``X`` (a prefix fit
       drops the later rows), the query cache is emptied (its distances were computed under
       the old scale and are never served again) and ``generation_`` is incremented, so
       selectors fitted before the new scale refuse to score (the learner always refits its

@@ -2,13 +2,12 @@
 
 The driving domain's policy is a linear SVM with slack penalty C = 0.01 (paper Sec. VI-A.1).
 On the full 27,225-value HOG descriptor ``LinearSVC`` (liblinear, primal/dual coordinate
-descent over the features) needs 14-90 s per fit at the sizes DAgger reaches (n = 1,200 ...
-5,400); on the compact HOG the environment now observes (2,025 values, the same inner
-products) it needs under a second, so driving uses ``LinearSVC`` again and this estimator
-is the option ``policy=gram_linear_svm`` for data with many more features than rows. With
-n << d the dual is much cheaper: its only data is the n x n linear Gram matrix G = X X^T,
-which libsvm (``SVC(kernel="precomputed")``) solves in 0.05-0.15 s per binary problem at
-n = 4,300 (measured on driving DAgger data), and G can be grown
+descent over the features) is slow at the sizes DAgger reaches (n = 1,200 ... 5,400); on the
+compact HOG the environment now observes (2,025 values, the same inner products) it is fast
+(``benchmarks/bench_policy.py``, BENCHMARKS.md), so driving uses ``LinearSVC`` again and this
+estimator is the option ``policy=gram_linear_svm`` for data with many more features than
+rows. With n << d the dual is much cheaper: its only data is the n x n linear Gram matrix
+G = X X^T, which libsvm (``SVC(kernel="precomputed")``) solves quickly, and G can be grown
 incrementally, because DAgger's data set only grows (D_{k+1} = D_k plus new rows) and the
 query-by-committee members are fitted on subsets of the same rows.
 
@@ -71,8 +70,7 @@ class GramCache:
     Size: at most :data:`MAX_ROWS` rows; adding more raises ``ValueError`` (use
     ``policy=linear_svm`` for such data sets, e.g. ``scale=long``).
 
-    Cost of a lookup: one SHA-1 of each row of X (~0.12 ms per driving row, i.e. ~0.65 s
-    for n = 5,400) plus gathering the (n, n) sub-matrix.
+    Cost of a lookup: one SHA-1 of each row of X plus gathering the (n, n) sub-matrix.
 
     Sharing: ``copy.deepcopy`` (and therefore ``sklearn.base.clone`` of an estimator that
     holds the cache as a parameter) returns the same object on purpose, so that a policy's

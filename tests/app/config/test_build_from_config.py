@@ -30,7 +30,7 @@ from shiv.kernels import KernelEngine
 from shiv.seeding import derive_seed
 from shiv.supervisor import collect_demonstrations
 
-CONF = Path(__file__).resolve().parents[1] / "conf"
+CONF = Path(__file__).resolve().parents[3] / "conf"
 DOMAINS = sorted(p.stem for p in (CONF / "domain").glob("*.yaml"))
 METHODS = sorted(p.stem for p in (CONF / "method").glob("*.yaml"))
 

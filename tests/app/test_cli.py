@@ -141,7 +141,7 @@ def test_help_describes_the_app_and_lists_the_user_facing_groups(shiv_run):
     text = proc.stdout
     assert text.startswith("shiv-run: online learning from demonstration")
     assert "schema/" not in text
-    conf = Path(__file__).resolve().parents[1] / "conf"
+    conf = Path(__file__).resolve().parents[2] / "conf"
     for group in ("domain", "method", "policy", "scale", "sweep"):
         line = " ".join(
             part for part in text.split("== Config groups ==")[1].split("Examples:")[0].split("\n")

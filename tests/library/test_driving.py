@@ -234,7 +234,7 @@ def test_calibration_refuses_evaluation_seeds() -> None:
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).parents[1] / "studies" / "driving_calibration.py"
+    path = Path(__file__).resolve().parents[2] / "studies" / "driving_calibration.py"
     spec = importlib.util.spec_from_file_location("driving_calibration", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

@@ -56,7 +56,7 @@ SELECTORS: dict[str, Callable[[], QuerySelector]] = {
 _NEEDS_POLICY = (
     "calls fit(X, y), but a selector's fit is fit(X, U, policy): it learns from D and the "
     "policy fitted on D (paper Sec. V, Step 2); the convention this check guards is tested "
-    "directly in tests/test_estimator_checks.py"
+    "directly in tests/library/test_estimator_checks.py"
 )
 
 #: The checks that call ``fit(X, y)``; every other check of scikit-learn's suite passes

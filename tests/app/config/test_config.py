@@ -8,10 +8,11 @@ import pytest
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ConfigKeyError, ValidationError
 
+from shiv.app.builders import make_selector
 from shiv.app.config import ConfigError
 from shiv.app.validation import validate
 
-CONF = Path(__file__).resolve().parents[1] / "conf"
+CONF = Path(__file__).resolve().parents[3] / "conf"
 
 
 def options(group: str) -> list[str]:
@@ -163,3 +164,39 @@ def test_a_policy_with_an_unset_random_state_gets_one_from_the_run_seed(compose_
     other = build_policy(compose_cfg(["domain=driving", "policy=linear_svm", "seed=4"]))
     assert first.random_state is not None and first.random_state == again.random_state
     assert other.random_state != first.random_state
+
+
+# --- domain.kernel's approximate path ----------------------------------------------------
+def test_kernel_config_approx_is_validated(compose_cfg):
+    cfg = compose_cfg(["domain=driving", "domain.kernel.approx=nystroem"])
+    validate(cfg)
+    assert cfg.domain.kernel.n_components == 500
+    for override, key in (
+        ("domain.kernel.approx=exactish", "domain.kernel.approx"),
+        ("domain.kernel.n_components=0", "domain.kernel.n_components"),
+    ):
+        with pytest.raises(ConfigError, match=key):
+            validate(compose_cfg(["domain=driving", override]))
+
+
+# --- method.budget: every selector takes it, random as its rate --------------------------
+def test_a_budget_alone_sizes_the_random_control(compose_cfg):
+    cfg = compose_cfg(["domain=needle", "method=random", "method.budget=0.1"])
+    validate(cfg)
+    selector = make_selector(cfg.method, engine=None, seed=0)
+    assert selector.rate == 0.1
+    assert selector.counts is None
+
+
+def test_a_random_rate_beside_a_budget_is_kept_and_the_budget_decides(compose_cfg):
+    cfg = compose_cfg(["domain=needle", "method=random", "method.rate=0.3", "method.budget=0.1"])
+    validate(cfg)
+    assert make_selector(cfg.method, engine=None, seed=0).rate == 0.3
+
+
+def test_a_budget_never_changes_another_selectors_parameters(compose_cfg):
+    cfg = compose_cfg(["domain=needle", "method=novelty", "method.budget=0.1"])
+    validate(cfg)
+    selector = make_selector(cfg.method, engine=None, seed=0)
+    assert "budget" not in selector.get_params()
+    assert selector.get_params()["sigma"] == cfg.domain.sigma

@@ -16,7 +16,7 @@ import pytest
 from shiv.experiments.registry import ARTIFACTS, Unit
 from shiv.experiments.report.summary import COLUMNS
 
-RESULTS = Path(__file__).resolve().parents[1] / "docs" / "paper-results"
+RESULTS = Path(__file__).resolve().parents[2] / "docs" / "paper-results"
 
 
 @pytest.fixture(scope="module")

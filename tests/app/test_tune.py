@@ -21,7 +21,7 @@ from shiv.app.tune import GRID_FILE, at_grid_edge, default_grid, resolve_auto_ba
 from shiv.app.validation import validate
 from shiv.tuning import TABLE_COLUMNS, choose, log_grid, tune_bandwidths
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 QUICK = ["domain=needle", "method=shiv", "scale=quick", "progress=false", "pictures=false"]
 
 
