@@ -1,8 +1,8 @@
 """The paper's artifacts by name, each built by its kind's strategy object.
 
 :data:`KINDS` maps a registry entry's ``kind`` (:mod:`shiv.experiments.registry`) to its
-:class:`~shiv.experiments.artifacts.kind.ArtifactKind`; :func:`kind_of` is how the summary, the report,
-the ablation table and the reproduction's plan ask an artifact what to do, and
+:class:`~shiv.experiments.artifacts.kind.ArtifactKind`; :func:`kind_of` is how the summary,
+the report, the ablation table and the reproduction's plan ask an artifact what to do, and
 :func:`aggregate` builds one artifact from its sweep's saved results.
 """
 

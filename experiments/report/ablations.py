@@ -295,7 +295,8 @@ def random_numbers(
 
 def headline_numbers(frame: pd.DataFrame, artifact: str) -> dict[str, object]:
     """The numbers an ablation row reports for ``frame`` (one variant), as the kind of
-    ``artifact`` gives them (:meth:`shiv.experiments.artifacts.kind.ArtifactKind.ablation_numbers`)."""
+    ``artifact`` gives them
+    (:meth:`shiv.experiments.artifacts.kind.ArtifactKind.ablation_numbers`)."""
     return kind_of(artifact).ablation_numbers(frame)
 
 

@@ -86,8 +86,9 @@ def write_report(
     not_rerun: list[str] | None = None,
 ) -> Path:
     """Write ``REPORT.md`` into ``out_dir`` (atomically) for the artifacts in ``summary``:
-    the title and how to read it, the Findings (:func:`shiv.experiments.report.findings.findings_section`),
-    the summary table, each artifact's section, then the ablation table.
+    the title and how to read it, the Findings
+    (:func:`shiv.experiments.report.findings.findings_section`), the summary table, each
+    artifact's section, then the ablation table.
 
     ``not_rerun`` names the sweeps that failed in this reproduction: the report says so at
     the top, and their artifacts and summary rows are those of an earlier reproduction.

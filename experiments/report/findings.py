@@ -18,7 +18,7 @@ import re
 
 import pandas as pd
 
-from shiv.experiments.artifacts.learning_curve import AUDIT_REASONS
+from shiv.experiments.artifacts.outcomes import AUDIT_REASONS
 from shiv.experiments.artifacts.style import label
 from shiv.experiments.measures import NO_INTERVAL, verdict_against
 from shiv.experiments.numbers import fmt

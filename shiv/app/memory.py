@@ -3,12 +3,13 @@
 NumPy asks the kernel for transparent huge pages (``madvise(MADV_HUGEPAGE)``) on every
 large array. On the virtual machines these runs were measured on (2 cores, kernel with
 ``transparent_hugepage=madvise``) that makes each fresh large allocation many times slower,
-nearly all of it system time (BENCHMARKS.md, "Figures that docstrings carried"). A driving run
-allocates arrays the size of its data set at every iteration (the data set, Gram and
-distance matrices), so the hint cost a paper-scale SHIV run a large share of its time. NumPy's own switch is the ``NUMPY_MADVISE_HUGEPAGE`` environment
-variable, read when NumPy is imported; :func:`prefer_small_pages` applies the same choice
-to an already imported NumPy unless the user set that variable, whose value always wins.
-Only the application calls it (``shiv-run``, the reproduction and its sweeps): importing the
+nearly all of it system time (BENCHMARKS.md, "Figures that docstrings carried"). A driving
+run allocates arrays the size of its data set at every iteration (the data set, Gram and
+distance matrices), so the hint cost a paper-scale SHIV run a large share of its time.
+NumPy's own switch is the ``NUMPY_MADVISE_HUGEPAGE`` environment variable, read when NumPy
+is imported; :func:`prefer_small_pages` applies the same choice to an already imported NumPy
+unless the user set that variable, whose value always wins. Only the application calls it
+(``shiv-run``, the reproduction and its sweeps): importing the
 library leaves NumPy as the importer set it.
 """
 

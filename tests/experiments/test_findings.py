@@ -11,7 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from shiv.experiments.artifacts.learning_curve import LEARNING_CURVE, audit_rows
+from shiv.experiments.artifacts.learning_curve import LEARNING_CURVE
+from shiv.experiments.artifacts.outcomes import audit_rows
 from shiv.experiments.registry import BY_NAME, LEARNING_CURVES, NAN, Quantity
 from shiv.experiments.report.ablations import COLUMNS as ABLATION_COLUMNS
 from shiv.experiments.report.document import write_report

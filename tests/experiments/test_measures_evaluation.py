@@ -139,7 +139,8 @@ def test_a_trial_that_needs_no_labels_is_counted_and_kept_in_every_average():
 def test_grasping_reports_success_and_knocked_off_beside_the_cost(tmp_path):
     """Final success rate and knocked-off count per method, mean over trials, with the
     trial that needs no labels counted at its iteration-0 values (success 1, 0 knocked)."""
-    from shiv.experiments.artifacts.learning_curve import LEARNING_CURVE, task_rows, task_sentence
+    from shiv.experiments.artifacts.learning_curve import LEARNING_CURVE
+    from shiv.experiments.artifacts.outcomes import task_quantities, task_rows, task_sentence
     from shiv.experiments.registry import BY_NAME
 
     def grasp(method, seed, evals, success, knocked, ended_by="iterations"):
@@ -183,7 +184,7 @@ def test_grasping_reports_success_and_knocked_off_beside_the_cost(tmp_path):
     assert bare_rows["ours"].iloc[1:].isna().all()
     assert "not measured" in task_sentence(entry, bare_rows, bare)
     # The other domains have no task rows.
-    assert LEARNING_CURVE.task_quantities(BY_NAME["fig5_needle"]) == []
+    assert task_quantities(BY_NAME["fig5_needle"]) == []
 
 
 def test_table1_flag_share_of_the_first_roll_out_and_its_regimes():
