@@ -35,9 +35,16 @@ format:
 	$(PYTHON) -m ruff format .
 	$(PYTHON) -m ruff check --fix .
 
+# The speed benchmarks of benchmarks/ at their default sizes (the
+# accuracy of approximate kernels, bench_policy's LinearSVC fits and the reproduction's
+# projection take longer, or an output to read: run them by hand, each names its command).
 bench:  ## speed benchmarks (print their figures; minutes)
+	$(PYTHON) benchmarks/bench_driving_frame.py
+	$(PYTHON) benchmarks/bench_controller.py
+	$(PYTHON) benchmarks/bench_refit.py
 	$(PYTHON) benchmarks/bench_selectors.py --driving
 	$(PYTHON) benchmarks/bench_driving_iteration.py
+	$(PYTHON) benchmarks/bench_checkpoint_interval.py
 	$(PYTHON) benchmarks/bench_scaling.py
 
 reproduce-paper:  ## every figure and table into $(OUT) (SCALE=quick: minutes); re-run to resume
