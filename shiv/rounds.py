@@ -192,6 +192,7 @@ class LearningRounds:
             )
         self._X = RowBuffer(X0, np.dtype(str(dtype)), capacity)
         self._U = RowBuffer(U0, None, capacity)
+        self._n0 = len(X0)
 
     @property
     def X(self) -> np.ndarray:
@@ -205,7 +206,8 @@ class LearningRounds:
 
     def fit_policy(self) -> Any:
         """Step 1 (Eq. 6): fit a fresh clone of the estimator on the current D."""
-        self.policy_ = fit_policy(self.estimator, self.X, self.U)
+        name = "D0" if len(self.X) == getattr(self, "_n0", -1) else "D"
+        self.policy_ = fit_policy(self.estimator, self.X, self.U, name=name)
         return self.policy_
 
     def select(

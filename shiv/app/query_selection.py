@@ -117,7 +117,7 @@ def run_query_selection(cfg: DictConfig, output_dir: str | Path | None = None) -
     seed = int(cfg.seed)
     env = build_env(cfg)
     X0, U0 = collect_demonstrations(env, cfg.demo_episodes, cfg.demo_horizon, seed)
-    policy = fit_policy(build_policy(cfg), X0, U0)
+    policy = fit_policy(build_policy(cfg), X0, U0, name="D0")
     trajectory = rollout(
         env, policy_controller(policy), cfg.horizon, derive_seed(seed, "rollout", 0)
     )
