@@ -79,6 +79,51 @@ def _refuses(folder: str) -> bool:
     return False
 
 
+@pytest.mark.parametrize(
+    ("multirun", "where", "reason"),
+    [
+        (False, "/proc/x", "/proc is on the kernel's proc file system"),
+        (True, "/proc/x", "/proc is on the kernel's proc file system"),
+        (False, "{tmp}/a_file/run", "{tmp}/a_file is a file, not a folder"),
+        (True, "{tmp}/a_file", "{tmp}/a_file exists and is not a folder"),
+    ],
+    ids=["proc", "proc_sweep", "file_in_path", "sweep_dir_is_a_file"],
+)
+def test_an_output_folder_that_cannot_be_made_is_one_line_naming_it_and_why(
+    shiv_run, tmp_path, where, reason, multirun
+):
+    if where.startswith("/proc") and not Path("/proc/self").is_dir():
+        pytest.skip("no /proc here")
+    (tmp_path / "a_file").write_text("in the way")
+    folder = where.format(tmp=tmp_path)
+    if multirun:
+        proc = shiv_run("-m", f"hydra.sweep.dir={folder}", "scale=quick", "seed=0,1")
+    else:
+        proc = shiv_run(f"hydra.run.dir={folder}", "scale=quick")
+    message = proc.stderr + proc.stdout
+    assert proc.returncode == CONFIG_ERROR, message
+    assert "Traceback" not in message
+    assert len(message.strip().splitlines()) <= 5, message
+    assert f"cannot make the folder {folder}: {reason.format(tmp=tmp_path)}" in message
+    assert (tmp_path / "a_file").read_text() == "in the way"
+
+
+def test_a_full_disk_under_an_output_folder_is_one_line_and_a_bug_elsewhere_keeps_its_trace(
+    tmp_path, monkeypatch
+):
+    import errno
+
+    from shiv.app import leftovers
+
+    monkeypatch.setattr(leftovers, "output_folders", [tmp_path / "run"])
+    monkeypatch.setattr("shiv.app.cli_errors.output_folders", leftovers.output_folders)
+    full = OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "run" / "x.csv"))
+    line = explain(full)
+    assert line.startswith(f"cannot write to the folder {tmp_path / 'run'}: no space is left")
+    elsewhere = FileNotFoundError(errno.ENOENT, "No such file", "/data/missing.npz")
+    assert explain(elsewhere) is None
+
+
 def test_an_existing_read_only_output_dir_fails_before_any_work(tmp_path):
     from shiv.app.main import ensure_writable
 

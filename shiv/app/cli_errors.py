@@ -6,7 +6,9 @@ and what is allowed, and exit status :data:`CONFIG_ERROR` whoever found the prob
 composing the config (a mistyped key, an unknown option, a value of the wrong type, an
 override it cannot parse). Hydra's own text for a mistyped key advises ``+key=value``,
 which would only add the typo; :func:`explain` lists the keys that exist instead. A run
-folder that cannot be written gets one line naming the folder, with the same status.
+folder that cannot be made or written gets one line naming the folder and the reason (a
+permission, a file in its path, a read-only or special file system such as ``/proc``), with
+the same status.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from omegaconf.errors import (
 )
 
 from shiv.app.config import ConfigError
+from shiv.app.leftovers import output_folders
 
 #: The exit status of every refused config, whoever refused it (ours or Hydra's).
 CONFIG_ERROR = 2
@@ -64,14 +67,86 @@ def _nearest_existing(path: Path) -> Path:
 
 
 def unwritable_folder(err: BaseException) -> str | None:
-    """One line naming the folder ``err`` (or what it was raised from) could not write."""
+    """One line naming the folder ``err`` (or what it was raised from) could not write, or
+    the output folder it could not make (:func:`unmakeable_folder`)."""
     for cause in _causes(err):
         if isinstance(cause, OSError) and cause.errno in UNWRITABLE and cause.filename:
             target = Path(str(cause.filename))
             folder = _nearest_existing(target.absolute())
             reason = cause.strerror or "not writable"
             return f"cannot write to the folder {folder} ({reason}: {target}); {_WRITE_HINT}"
+        if isinstance(cause, OSError) and (line := unmakeable_folder(cause)) is not None:
+            return line
     return None
+
+
+#: File systems of the kernel's own files, where no results folder can be made.
+SPECIAL_FILE_SYSTEMS = ("proc", "sysfs", "devtmpfs", "devpts", "cgroup", "cgroup2", "debugfs")
+
+
+def _file_system_type(path: Path) -> str | None:
+    """The type of the file system ``path`` is on (from /proc/self/mounts; None elsewhere)."""
+    try:
+        mounts = Path("/proc/self/mounts").read_text().splitlines()
+    except OSError:
+        return None
+    best, kind = -1, None
+    for line in mounts:
+        fields = line.split()
+        if len(fields) < 3:
+            continue
+        point = Path(fields[1].replace("\\040", " "))
+        if (point == path or point in path.parents) and len(point.parts) > best:
+            best, kind = len(point.parts), fields[2]
+    return kind
+
+
+def _is_on_path_of(path: Path, folders: list[Path]) -> bool:
+    """Whether ``path`` is one of ``folders``, a folder above one, or a file inside one."""
+    return any(path == f or path in f.parents or f in path.parents for f in folders)
+
+
+def _why_not_made(err: OSError, path: Path) -> str | None:
+    """Why the folder ``path`` could not be made, from ``err``'s errno (None: not a folder
+    problem we can name)."""
+    code = err.errno
+    existing = _nearest_existing(path.parent)
+    if code == errno.ENOTDIR:
+        blocker = next((p for p in (path, *path.parents) if p.exists() and not p.is_dir()), None)
+        return f"{blocker or existing} is a file, not a folder"
+    if code == errno.EEXIST:
+        return f"{path} exists and is not a folder"
+    if code == errno.ENOENT and existing == path.parent:
+        kind = _file_system_type(existing)
+        if kind in SPECIAL_FILE_SYSTEMS:
+            return f"{existing} is on the kernel's {kind} file system, where no folder can be made"
+        return f"{existing} does not let a folder be made in it"
+    reasons = {
+        errno.ENOSPC: "no space is left on the device",
+        errno.EDQUOT: "the disk quota is exceeded",
+        errno.ENAMETOOLONG: "a name in the path is too long",
+        errno.ELOOP: "the path has a loop of symbolic links",
+    }
+    return reasons.get(code)
+
+
+def unmakeable_folder(err: OSError) -> str | None:
+    """One line naming the output folder ``err`` could not make and why (a file in its path,
+    a special file system such as /proc, a full disk); None if ``err`` is about another
+    file (a bug's, not the user's choice of folder)."""
+    if not err.filename or err.errno in UNWRITABLE:
+        return None
+    path = Path(str(err.filename)).absolute()
+    if not _is_on_path_of(path, output_folders):
+        return None
+    making = next((f for f in output_folders if f == path or path in f.parents), None)
+    reason = _why_not_made(err, path)
+    if reason is None:
+        return None
+    if making is None:  # a file inside an output folder (e.g. the disk filled up)
+        inside = next(f for f in output_folders if f in path.parents)
+        return f"cannot write to the folder {inside}: {reason} ({err.strerror}: {path})"
+    return f"cannot make the folder {making}: {reason} ({err.strerror}); {_WRITE_HINT}"
 
 
 def _key_list(keys: Any) -> str:

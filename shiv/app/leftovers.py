@@ -29,6 +29,10 @@ HYDRA_SUFFIXES = (".log",)
 
 #: The outermost folders this process's Hydra run is about to create (see the callback).
 _created: list[Path] = []
+#: The run and sweep folders this process was asked to make (hydra.run.dir, hydra.sweep.dir,
+#: output_dir), absolute: an error making one of them (or a folder on its path) is the
+#: user's choice of folder, told in one line (``shiv.app.cli_errors.unmakeable_folder``).
+output_folders: list[Path] = []
 
 
 def outermost_missing(path: str | Path) -> Path | None:
@@ -78,10 +82,19 @@ def remove_new_folders() -> None:
 
 
 def note_new_folder(path: str | Path) -> None:
-    """Remember the outermost folder of ``path`` that does not exist yet."""
+    """Remember ``path`` as an output folder, and its outermost folder that does not exist
+    yet."""
+    note_output_folder(path)
     missing = outermost_missing(path)
     if missing is not None:
         _created.append(missing)
+
+
+def note_output_folder(path: str | Path) -> None:
+    """Remember ``path`` as a folder this process makes for its results."""
+    folder = Path(path).absolute()
+    if folder not in output_folders:
+        output_folders.append(folder)
 
 
 class RecordNewFolders(Callback):

@@ -17,7 +17,7 @@ from omegaconf import DictConfig
 
 from shiv.app.cli_errors import CONFIG_ERROR, explain
 from shiv.app.config import ConfigError, register_configs, validate
-from shiv.app.leftovers import remove_hydra_leftovers, remove_new_folders
+from shiv.app.leftovers import note_output_folder, remove_hydra_leftovers, remove_new_folders
 from shiv.app.memory import prefer_small_pages
 
 register_configs()
@@ -30,6 +30,7 @@ warnings.filterwarnings(
 def ensure_writable(folder: Path) -> None:
     """Create ``folder`` if needed and write (and drop) a file in it: a folder the results
     cannot go to fails here, before any work, not when the results are written."""
+    note_output_folder(folder)
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryFile(dir=folder):
         pass
