@@ -14,6 +14,8 @@ import hashlib
 import inspect
 import logging
 import pickle
+import signal
+import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -98,6 +100,41 @@ class _Stopwatch:
             yield
         finally:
             self.seconds[phase] += time.perf_counter() - start
+
+
+@dataclass(frozen=True)
+class _Mark:
+    """Where learning stood after the last iteration reported to ``on_iteration``: the
+    results, the rows of D and the supervisor's queries."""
+
+    results: int
+    rows: int
+    queries: int
+
+
+@contextmanager
+def _interrupts_deferred(learner: Any) -> Iterator[None]:
+    """Hold a Ctrl-C (SIGINT) that arrives inside the block until the block has ended, so a
+    fit is never left half-done (the checkpoint written on Ctrl-C holds the fitted selector
+    and its kernel cache). Only where Python's own handler is in place, in the main thread;
+    elsewhere the block runs as it is, and an exception out of it sets
+    ``learner._unsafe_to_checkpoint``."""
+    main = threading.current_thread() is threading.main_thread()
+    if not main or signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        try:
+            yield
+        except BaseException:
+            learner._unsafe_to_checkpoint = True
+            raise
+        return
+    pending: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, frame: pending.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        if pending:
+            raise KeyboardInterrupt
 
 
 @dataclass
@@ -272,6 +309,9 @@ class OnlineLearner:
         self.reference_cost = reference_cost
         self.shared = shared
 
+    #: True once an interrupt came inside a fit where it could not be held until its end.
+    _unsafe_to_checkpoint = False
+
     def learn(
         self,
         X0: np.ndarray,
@@ -300,6 +340,7 @@ class OnlineLearner:
         """
         check_real(checkpoint_every_s, "checkpoint_every_s", low=0.0, closed="left")
         self._check_settings()
+        self._unsafe_to_checkpoint = False
         supervisor = self.supervisor if self.supervisor is not None else Supervisor(self.env)
         fingerprint = self._fingerprint(X0, U0)
         progress = _load_checkpoint(checkpoint, fingerprint) if checkpoint is not None else None
@@ -321,26 +362,65 @@ class OnlineLearner:
             leave=False,
         )
         saved_at = time.perf_counter()
-        while not progress.finished:
-            k = len(progress.results)
-            result, progress.finished = self._iteration(k, progress.rounds, supervisor)
-            progress.results.append(result)
-            if not self.keep_trajectories and k > 0:
-                progress.results[-2].trajectory = None
-            progress.queries = supervisor.queries
-            due = time.perf_counter() - saved_at >= checkpoint_every_s
-            if checkpoint is not None and due:
-                _save_checkpoint(checkpoint, progress)
-                saved_at = time.perf_counter()
-            if on_iteration is not None:
-                on_iteration(result)
-            bar.set_postfix(cost=f"{result.cost:.3g}", labeled=result.states_labeled)
-            bar.update()
+        saved = len(progress.results)  # the iterations the checkpoint on disk holds
+        reported = _Mark(len(progress.results), len(progress.rounds.X), supervisor.queries)
+        try:
+            while not progress.finished:
+                k = len(progress.results)
+                result, finished = self._iteration(k, progress.rounds, supervisor)
+                with _interrupts_deferred(self):
+                    progress.results.append(result)
+                    progress.finished = finished
+                    if not self.keep_trajectories and k > 0:
+                        progress.results[-2].trajectory = None
+                    progress.queries = supervisor.queries
+                due = time.perf_counter() - saved_at >= checkpoint_every_s
+                if checkpoint is not None and due:
+                    _save_checkpoint(checkpoint, progress)
+                    saved, saved_at = len(progress.results), time.perf_counter()
+                if on_iteration is not None:
+                    on_iteration(result)
+                reported = _Mark(len(progress.results), len(progress.rounds.X), progress.queries)
+                bar.set_postfix(cost=f"{result.cost:.3g}", labeled=result.states_labeled)
+                bar.update()
+        except KeyboardInterrupt:
+            bar.close()
+            if checkpoint is not None and reported.results > saved:
+                self._checkpoint_interrupted(checkpoint, progress, reported)
+            raise
         bar.close()
         self.policy_ = progress.rounds.policy_
         self.X_ = progress.rounds.X
         self.U_ = progress.rounds.U
         return list(progress.results)
+
+    def _checkpoint_interrupted(self, path: str | Path, progress: _Progress, mark: _Mark) -> None:
+        """Ctrl-C: write the checkpoint of the iterations finished and reported, so that the
+        same call continues after them whatever the interval.
+
+        The iteration under way is dropped: D goes back to its size after the last reported
+        iteration (rows are only ever appended to it) and the supervisor's count with it;
+        the policy and the selector, refitted first thing by the next iteration, were never
+        left half-fitted (an interrupt during a fit waits for its end). If the interrupt came
+        where it could not wait (a SIGINT handler other than Python's own), nothing is
+        written: the last checkpoint stands.
+        """
+        if self._unsafe_to_checkpoint:
+            log.warning(
+                "%s: interrupted inside a fit; the checkpoint on disk is kept", self.description
+            )
+            return
+        del progress.results[mark.results :]
+        progress.rounds.rewind(mark.rows)
+        progress.queries = mark.queries
+        progress.finished = False
+        _save_checkpoint(path, progress)
+        log.info(
+            "%s: interrupted; %d finished iterations checkpointed to %s",
+            self.description,
+            mark.results,
+            path,
+        )
 
     def _new_rounds(self, X0: np.ndarray, U0: np.ndarray) -> LearningRounds:
         return LearningRounds(
@@ -358,7 +438,7 @@ class OnlineLearner:
         """Iteration k: Step 1, the roll-out, and Step 2 unless learning ends here."""
         start = time.perf_counter()
         clock = _Stopwatch()
-        with clock("policy_fit"):
+        with clock("policy_fit"), _interrupts_deferred(self):
             policy = rounds.fit_policy()
         with clock("rollout"):
             trajectory = self._once(
@@ -439,9 +519,9 @@ class OnlineLearner:
         """Step 2: fit the selector, label the states it flags and aggregate them into D;
         returns the roll-out steps asked."""
         trajectory = result.trajectory
-        with clock("selector_fit"):
+        with clock("selector_fit"), _interrupts_deferred(self):
             rounds.fit_selector()
-        with clock("selector_score"):
+        with clock("selector_score"), _interrupts_deferred(self):
             picked = rounds.flag(
                 trajectory.features, self.budget, derive_seed(self.seed, "budget", result.iteration)
             )

@@ -87,6 +87,13 @@ class RowBuffer:
         self._data[: self._n] = rows
         self._view = None
 
+    def truncate(self, n: int) -> None:
+        """Keep the first ``n`` rows (an interrupted round's appends undone)."""
+        if not 0 <= n <= self._n:
+            raise ValueError(f"truncate: {n} rows of a buffer holding {self._n}")
+        self._n = int(n)
+        self._view = None
+
     def append(self, rows: np.ndarray) -> None:
         """Append ``rows`` (k, ...) cast to the buffer's dtype."""
         rows = np.asarray(rows).reshape(-1, *self._data.shape[1:])
@@ -260,6 +267,12 @@ class LearningRounds:
         self.reasons_ = {k: m & chosen for k, m in reasons.items()}
         self.reasons_[BUDGET_REASON] = chosen & ~flagged
         return picked
+
+    def rewind(self, n: int) -> None:
+        """Undo aggregations: D keeps its first ``n`` states (the learner's checkpoint on
+        Ctrl-C drops the round that was under way)."""
+        self._X.truncate(n)
+        self._U.truncate(n)
 
     def aggregate(self, states: np.ndarray, controls: Any) -> None:
         """Add the labelled ``states`` (m, d) and the supervisor's ``controls`` to D.

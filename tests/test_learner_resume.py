@@ -192,3 +192,90 @@ def test_the_checkpoints_identity_is_the_settings_not_the_objects_addresses():
 
     assert fingerprint() == fingerprint()  # fresh caches and engines: the same run
     assert fingerprint(0.5) != fingerprint()  # an engine setting is part of it
+
+
+@pytest.fixture
+def python_sigint():
+    """Python's own Ctrl-C handler in this process (a worker or a background shell may have
+    SIGINT ignored), restored afterwards."""
+    import signal
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def _sigint_on_call(owner, name, call, monkeypatch, after=False):
+    """Make ``owner.name`` send this process a real SIGINT on its ``call``-th call (before
+    doing its work, or after it with ``after``)."""
+    import signal
+
+    real = getattr(owner, name)
+    calls, completed = [], []
+
+    def wrapped(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == call and not after:
+            signal.raise_signal(signal.SIGINT)
+        value = real(*args, **kwargs)
+        completed.append(len(calls))
+        if len(calls) == call and after:
+            signal.raise_signal(signal.SIGINT)
+        return value
+
+    monkeypatch.setattr(owner, name, wrapped)
+    return completed
+
+
+@pytest.mark.parametrize(
+    "where", ["rollout", "policy_fit", "selector_fit", "labelling", "after_aggregation"]
+)
+def test_ctrl_c_inside_an_iteration_checkpoints_the_finished_ones_whatever_the_interval(
+    where, tmp_path, monkeypatch, python_sigint, caplog
+):
+    """Issue 38: with an interval longer than the run no checkpoint is due, yet Ctrl-C in
+    iteration 2 writes one of iterations 0 and 1 (the iteration under way dropped, D rewound
+    to its size after iteration 1); the same call resumes at iteration 2 and ends with an
+    uninterrupted run's results."""
+    import logging
+
+    import shiv.learner
+    from shiv.rounds import LearningRounds
+
+    caplog.set_level(logging.INFO, logger="shiv.learner")
+    full, full_learner, _ = learn(needle_shiv)
+    with monkeypatch.context() as patch:
+        if where == "rollout":
+            completed = _sigint_on_call(shiv.learner, "rollout", 3, patch)
+        elif where == "policy_fit":
+            completed = _sigint_on_call(shiv.rounds, "fit_policy", 3, patch)
+        elif where == "selector_fit":
+            completed = _sigint_on_call(SHIV, "fit", 3, patch)
+        elif where == "labelling":
+            completed = _sigint_on_call(shiv.learner.Supervisor, "label", 3, patch)
+        else:
+            completed = _sigint_on_call(LearningRounds, "aggregate", 3, patch, after=True)
+        checkpoint = tmp_path / "learner.pkl"
+        with pytest.raises(KeyboardInterrupt):
+            learn(needle_shiv, checkpoint, every_s=1e9)
+    # A fit is never left half-done: the Ctrl-C waited for its end; anything else stops at once.
+    assert (3 in completed) == (where in ("policy_fit", "selector_fit", "after_aggregation"))
+    assert checkpoint.exists()
+    assert "2 finished iterations checkpointed" in caplog.text
+    seen: list[int] = []
+    resumed, learner, _ = learn(needle_shiv, checkpoint, seen=seen, every_s=1e9)
+    assert seen == list(range(2, len(full)))
+    np.testing.assert_equal(values(resumed), values(full))
+    np.testing.assert_array_equal(learner.X_, full_learner.X_)
+
+
+def test_ctrl_c_before_any_iteration_finished_writes_no_checkpoint(
+    tmp_path, monkeypatch, python_sigint
+):
+    import shiv.learner
+
+    _sigint_on_call(shiv.learner, "rollout", 1, monkeypatch)
+    checkpoint = tmp_path / "learner.pkl"
+    with pytest.raises(KeyboardInterrupt):
+        learn(needle_shiv, checkpoint, every_s=1e9)
+    assert not checkpoint.exists()

@@ -78,7 +78,10 @@ def _resume_and_compare(
     assert bool(list(run_dir.glob(f"{CHECKPOINT_PREFIX}*.pkl"))) == checkpointed
     resumed = subprocess.run([str(SHIV_RUN), *args], cwd=interrupted, capture_output=True)
     assert resumed.returncode == 0, resumed.stderr.decode()[-2000:]
-    assert ("resuming" in (resumed.stdout + resumed.stderr).decode()) == checkpointed
+    resume_log = (resumed.stdout + resumed.stderr).decode()
+    assert ("resuming" in resume_log) == checkpointed
+    if checkpointed:  # it continues right after the last iteration results.csv held
+        assert f"after iteration {len(partial) - 1}\n" in resume_log, resume_log
     assert _run_dir(interrupted) == run_dir
     assert not list(run_dir.glob(f"{CHECKPOINT_PREFIX}*.pkl"))
     fingerprint = pd.read_csv(run_dir / "results.csv")["config_hash"].iloc[0]
@@ -99,10 +102,13 @@ def test_needle_run_interrupted_after_two_iterations_resumes_to_equal_results(tm
     _resume_and_compare([*NEEDLE, "checkpoint_every_s=0"], tmp_path, rows=2)
 
 
-def test_a_run_stopped_before_its_first_checkpoint_runs_again_to_equal_results(tmp_path):
-    """With the default interval a short run writes no checkpoint: the same command runs it
-    again from the start, and its partial results.csv is replaced, not appended to."""
-    _resume_and_compare(NEEDLE, tmp_path, rows=2, checkpointed=False)
+def test_ctrl_c_before_the_first_checkpoint_is_due_still_resumes_after_the_finished_ones(
+    tmp_path,
+):
+    """Issue 38: with the default interval (30 s) no checkpoint is due in a short run, yet
+    Ctrl-C after its second iteration writes one of the finished iterations: the same command
+    resumes at the third and ends with an uninterrupted run's results.csv."""
+    _resume_and_compare([*NEEDLE, "eval_episodes=6"], tmp_path, rows=2)
 
 
 @pytest.mark.slow
