@@ -21,27 +21,78 @@ the reproduction) apply :func:`shiv.app.memory.prefer_small_pages` themselves. T
 application lives in :mod:`shiv.app`; nothing here imports it.
 """
 
-from shiv.domains.base import ShivEnv
-from shiv.evaluation import Evaluation, evaluate, supervisor_evaluation
-from shiv.kernels import KernelEngine
-from shiv.learner import IterationResult, OnlineLearner
-from shiv.rollout import Trajectory, rollout
-from shiv.rounds import LearningRounds
-from shiv.seeding import derive_seed
-from shiv.selectors import (
-    MMD,
-    SHIV,
-    AskAlways,
-    Confidence,
-    EnsembleVariance,
-    NearestNeighbourDistance,
-    NoveltyOCSVM,
-    QueryByCommittee,
-    RandomQuery,
-    SafetyClassifier,
-    Selector,
-)
-from shiv.supervisor import LabelRequest, Supervisor, collect_demonstrations
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+#: Where each public name lives. They are imported on first use (PEP 562), so that
+#: ``import shiv.app.main`` (``shiv-run --help``) does not pay for scikit-learn, SciPy and
+#: Gymnasium (1.9 s of a 2.7 s import here); ``from shiv import SHIV`` works as before.
+_PUBLIC = {
+    "ShivEnv": "shiv.domains.base",
+    "Evaluation": "shiv.evaluation",
+    "evaluate": "shiv.evaluation",
+    "supervisor_evaluation": "shiv.evaluation",
+    "KernelEngine": "shiv.kernels",
+    "IterationResult": "shiv.learner",
+    "OnlineLearner": "shiv.learner",
+    "Trajectory": "shiv.rollout",
+    "rollout": "shiv.rollout",
+    "LearningRounds": "shiv.rounds",
+    "derive_seed": "shiv.seeding",
+    "MMD": "shiv.selectors",
+    "SHIV": "shiv.selectors",
+    "AskAlways": "shiv.selectors",
+    "Confidence": "shiv.selectors",
+    "EnsembleVariance": "shiv.selectors",
+    "NearestNeighbourDistance": "shiv.selectors",
+    "NoveltyOCSVM": "shiv.selectors",
+    "QueryByCommittee": "shiv.selectors",
+    "RandomQuery": "shiv.selectors",
+    "SafetyClassifier": "shiv.selectors",
+    "Selector": "shiv.selectors",
+    "LabelRequest": "shiv.supervisor",
+    "Supervisor": "shiv.supervisor",
+    "collect_demonstrations": "shiv.supervisor",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _PUBLIC.get(name)
+    if module is None:
+        raise AttributeError(f"module 'shiv' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_PUBLIC})
+
+
+if TYPE_CHECKING:
+    from shiv.domains.base import ShivEnv
+    from shiv.evaluation import Evaluation, evaluate, supervisor_evaluation
+    from shiv.kernels import KernelEngine
+    from shiv.learner import IterationResult, OnlineLearner
+    from shiv.rollout import Trajectory, rollout
+    from shiv.rounds import LearningRounds
+    from shiv.seeding import derive_seed
+    from shiv.selectors import (
+        MMD,
+        SHIV,
+        AskAlways,
+        Confidence,
+        EnsembleVariance,
+        NearestNeighbourDistance,
+        NoveltyOCSVM,
+        QueryByCommittee,
+        RandomQuery,
+        SafetyClassifier,
+        Selector,
+    )
+    from shiv.supervisor import LabelRequest, Supervisor, collect_demonstrations
 
 __version__ = "0.1.0"
 

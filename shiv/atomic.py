@@ -12,10 +12,11 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO
+from typing import IO, TYPE_CHECKING
 
-import pandas as pd
-from matplotlib.figure import Figure
+if TYPE_CHECKING:  # pandas and matplotlib are the caller's, imported with its frame or figure
+    import pandas as pd
+    from matplotlib.figure import Figure
 
 
 def _umask() -> int:

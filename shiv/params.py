@@ -18,7 +18,14 @@ import numbers
 from collections.abc import Collection
 from typing import Any
 
-from sklearn.utils import check_scalar
+
+def check_scalar(*args: Any, **kwargs: Any) -> Any:
+    """:func:`sklearn.utils.check_scalar`, imported on first use (not with this module: the
+    config schemas import it, and ``shiv-run --help`` need not load scikit-learn)."""
+    from sklearn.utils import check_scalar as check
+
+    return check(*args, **kwargs)
+
 
 _BOUNDS = {"neither": ("(", ")"), "left": ("[", ")"), "right": ("(", "]"), "both": ("[", "]")}
 

@@ -17,13 +17,15 @@ scikit-learn estimator work.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from shiv.params import check_real
 from shiv.policies import fit_policy
-from shiv.selectors.base import Selector
+
+if TYPE_CHECKING:
+    from shiv.selectors.base import Selector
 
 #: Storage precisions of D. float64 (the default) holds every state as the learner receives
 #: it; float32 halves D (0.81 GB instead of 1.6 GB at 10^5 x 2,025) and is exact for

@@ -37,12 +37,10 @@ from hydra.utils import get_class
 from omegaconf import MISSING, SI, DictConfig, OmegaConf
 
 from shiv.app.bookkeeping import BOOKKEEPING
-from shiv.kernels import KernelEngine
-from shiv.learner import OnlineLearner
+from shiv.app.signatures import SHIV, KernelEngine, OnlineLearner, class_stub
 from shiv.params import InvalidParameterError, is_finite_number
 from shiv.rounds import STORAGE_DTYPES
 from shiv.seeding import derive_seed
-from shiv.selectors import SHIV
 
 #: Keys of every method config that only the application reads, never passed to the
 #: selector's constructor: ``name`` (the option), ``match_dir`` (a sweep directory whose runs'
@@ -156,7 +154,7 @@ def env_schema(target: str) -> type:
     ``_target_`` and every constructor parameter but :data:`ENV_RUN_SUPPLIED`, with the
     constructor's defaults, so a domain's YAML holds only the values that differ from them
     and a mistyped key fails when the config is composed."""
-    cls = get_class(target)
+    cls = class_stub(target)
     try:
         hints = typing.get_type_hints(cls.__init__)
     except (NameError, TypeError):
@@ -263,7 +261,7 @@ def method_schema(name: str, target: str) -> type:
     application reads, :data:`METHOD_ONLY_KEYS`. A mistyped key or a value of the wrong type
     fails when the config is composed; ranges are the class's ``check_params()``.
     """
-    cls = get_class(target)
+    cls = class_stub(target)
     try:
         hints = typing.get_type_hints(cls.__init__)
     except (NameError, TypeError):

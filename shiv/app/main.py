@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 import os
+import string
 import sys
 import tempfile
 import traceback
 import warnings
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import hydra
 import yaml
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from shiv.app.cli_errors import CONFIG_ERROR, explain
 from shiv.app.config import ConfigError, register_configs, validate
@@ -99,9 +101,41 @@ def broken_group_file(argv: list[str]) -> str | None:
     return None
 
 
+def skip_unused_group_listings() -> None:
+    """Make ``--help`` list the config groups only where the help template names them.
+
+    Hydra's ``get_help`` always computes ``$APP_CONFIG_GROUPS`` and ``$HYDRA_CONFIG_GROUPS``
+    (122 look-ups here, each copying the whole config repository: 2.7-3.7 s of a 3.8 s
+    ``shiv-run --help``), though our template (``hydra.help.template`` in conf/config.yaml)
+    lists the groups itself and names neither; a template that names one (``--hydra-help``'s,
+    or a user's) gets Hydra's own listing. The text printed is the same either way.
+    """
+    from hydra._internal.hydra import Hydra
+
+    hydras = Hydra.get_help
+    if getattr(hydras, "shiv_skips_listings", False):
+        return
+
+    def get_help(self: Any, help_cfg: Any, cfg: Any, args_parser: Any, resolve: bool) -> str:
+        template = str(help_cfg.template)
+        if "CONFIG_GROUPS" in template:
+            return hydras(self, help_cfg, cfg, args_parser, resolve)
+        return string.Template(template).substitute(
+            FLAGS_HELP=self.format_args_help(args_parser),
+            HYDRA_CONFIG_GROUPS="",
+            APP_CONFIG_GROUPS="",
+            CONFIG=OmegaConf.to_yaml(cfg, resolve=resolve),
+        )
+
+    get_help.shiv_skips_listings = True  # type: ignore[attr-defined]
+    Hydra.get_help = get_help
+
+
 def main() -> None:
     """Console-script entry point."""
     prefer_small_pages()
+    if {"--help", "-h"} & set(sys.argv[1:]):
+        skip_unused_group_listings()
     if (problem := broken_group_file(sys.argv[1:])) is not None:
         print(f"shiv-run: {problem}", file=sys.stderr)
         sys.exit(CONFIG_ERROR)

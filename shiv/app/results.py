@@ -13,15 +13,17 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
-from matplotlib.figure import Figure
 from omegaconf import DictConfig, OmegaConf
 
 from shiv.app.bookkeeping import BOOKKEEPING
 from shiv.atomic import save_figure_atomic
+
+if TYPE_CHECKING:  # pandas and matplotlib load with the first frame or figure, not here
+    import pandas as pd
+    from matplotlib.figure import Figure
 
 RESULTS_FILE = "results.csv"
 
@@ -216,6 +218,8 @@ def run_figure(frame: pd.DataFrame) -> Figure:
     """
     cost = _measured(frame, "eval_cost", "cost")
     reference = _measured(frame, "supervisor_eval_cost", "supervisor_cost")
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(5.5, 3.8))
     ax = fig.subplots()
     ax.plot(frame["states_labeled"], frame[cost], marker="o", label=str(frame["method"].iloc[0]))
@@ -233,4 +237,6 @@ def run_figure(frame: pd.DataFrame) -> Figure:
 
 def plot_run(csv_path: Path, png_path: Path) -> Path:
     """Draw :func:`run_figure` of the run's ``results.csv`` into ``png_path``."""
+    import pandas as pd
+
     return save_figure_atomic(run_figure(pd.read_csv(csv_path)), png_path)

@@ -18,14 +18,17 @@ import json
 import logging
 from functools import cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 import shiv
 from shiv.app.bookkeeping import BOOKKEEPING
 from shiv.app.results import RESULTS_FILE
 from shiv.atomic import write_text_atomic
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 log = logging.getLogger(__name__)
 
@@ -46,12 +49,15 @@ CHECKPOINT_PREFIX = "checkpoint-"
 #: The OmegaConf resolver naming a run directory after its config: ``${shiv_run_id:}``.
 RUN_ID_RESOLVER = "shiv_run_id"
 
-#: ``read_csv`` keywords that give back the very floats a run wrote, so a reused run returns
-#: them bit for bit: pandas >= 3 reads them exactly by default (and deprecates
-#: ``float_precision``); older pandas' default parser can be off in the last bit.
-EXACT_FLOATS: dict[str, str] = (
-    {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
-)
+
+@cache
+def exact_floats() -> dict[str, str]:
+    """``read_csv`` keywords that give back the very floats a run wrote, so a reused run
+    returns them bit for bit: pandas >= 3 reads them exactly by default (and deprecates
+    ``float_precision``); older pandas' default parser can be off in the last bit."""
+    import pandas as pd
+
+    return {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
 
 
 @cache
@@ -137,6 +143,8 @@ def why_unfinished(out_dir: str | Path, fingerprint: str | None = None) -> str |
 def finished_results(out_dir: str | Path, fingerprint: str) -> pd.DataFrame | None:
     """The results already in ``out_dir`` if they are a finished, intact run of
     ``fingerprint``; otherwise None, after logging why a results file there is not reused."""
+    import pandas as pd
+
     out = Path(out_dir)
     reason = why_unfinished(out, fingerprint)
     if reason is None:
@@ -155,8 +163,10 @@ def finished_results(out_dir: str | Path, fingerprint: str) -> pd.DataFrame | No
 
 
 def read_results(path: Path) -> pd.DataFrame:
-    """A results.csv with the very floats that were written (:data:`EXACT_FLOATS`)."""
-    return pd.read_csv(path, **EXACT_FLOATS)
+    """A results.csv with the very floats that were written (:func:`exact_floats`)."""
+    import pandas as pd
+
+    return pd.read_csv(path, **exact_floats())
 
 
 def mark_reused(out_dir: str | Path, fingerprint: str) -> None:
