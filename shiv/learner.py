@@ -112,6 +112,20 @@ class _Mark:
     queries: int
 
 
+#: What :func:`_attributes` gives for an object without ``__dict__`` (nothing to restore).
+_NO_ATTRIBUTES: dict[str, Any] = {}
+
+
+def _attributes(obj: Any) -> dict[str, Any]:
+    """A shallow copy of ``obj``'s attributes (:data:`_NO_ATTRIBUTES` if it keeps none in
+    ``__dict__``): a scikit-learn style fit assigns its learned state anew, so restoring
+    them undoes it."""
+    try:
+        return dict(vars(obj))
+    except TypeError:
+        return _NO_ATTRIBUTES
+
+
 @contextmanager
 def _interrupts_deferred(learner: Any) -> Iterator[None]:
     """Hold a Ctrl-C (SIGINT) that arrives inside the block until the block has ended, so a
@@ -311,6 +325,8 @@ class OnlineLearner:
 
     #: True once an interrupt came inside a fit where it could not be held until its end.
     _unsafe_to_checkpoint = False
+    #: The selector's attributes before the fit of the iteration under way (None between).
+    _selector_before_fit: dict[str, Any] | None = None
 
     def learn(
         self,
@@ -340,7 +356,7 @@ class OnlineLearner:
         """
         check_real(checkpoint_every_s, "checkpoint_every_s", low=0.0, closed="left")
         self._check_settings()
-        self._unsafe_to_checkpoint = False
+        self._unsafe_to_checkpoint, self._selector_before_fit = False, None
         supervisor = self.supervisor if self.supervisor is not None else Supervisor(self.env)
         fingerprint = self._fingerprint(X0, U0)
         progress = _load_checkpoint(checkpoint, fingerprint) if checkpoint is not None else None
@@ -380,7 +396,11 @@ class OnlineLearner:
                     saved, saved_at = len(progress.results), time.perf_counter()
                 if on_iteration is not None:
                     on_iteration(result)
-                reported = _Mark(len(progress.results), len(progress.rounds.X), progress.queries)
+                with _interrupts_deferred(self):
+                    reported = _Mark(
+                        len(progress.results), len(progress.rounds.X), progress.queries
+                    )
+                    self._selector_before_fit = None
                 bar.set_postfix(cost=f"{result.cost:.3g}", labeled=result.states_labeled)
                 bar.update()
         except KeyboardInterrupt:
@@ -400,18 +420,26 @@ class OnlineLearner:
 
         The iteration under way is dropped: D goes back to its size after the last reported
         iteration (rows are only ever appended to it) and the supervisor's count with it;
-        the policy and the selector, refitted first thing by the next iteration, were never
-        left half-fitted (an interrupt during a fit waits for its end). If the interrupt came
-        where it could not wait (a SIGINT handler other than Python's own), nothing is
-        written: the last checkpoint stands.
+        the selector gets back the attributes it had before this iteration's fit (a fit
+        counts, e.g. :class:`~shiv.selectors.RandomQuery`'s iteration; the shared kernel
+        engine it refers to may hold this iteration's D, which the next fit of the same D
+        reuses as it is); the policy is refitted first thing anyway. A fit is never left
+        half-done (an interrupt during one waits for its end). If the interrupt came where
+        it could not wait (a SIGINT handler other than Python's own), or the selector keeps
+        no attributes to restore, nothing is written: the last checkpoint stands.
         """
-        if self._unsafe_to_checkpoint:
+        if self._unsafe_to_checkpoint or self._selector_before_fit is _NO_ATTRIBUTES:
             log.warning(
-                "%s: interrupted inside a fit; the checkpoint on disk is kept", self.description
+                "%s: interrupted where the state could not be kept whole; the checkpoint on "
+                "disk (if any) stands",
+                self.description,
             )
             return
         del progress.results[mark.results :]
         progress.rounds.rewind(mark.rows)
+        if self._selector_before_fit is not None:  # the selector as the last iteration left it
+            vars(progress.rounds.selector).clear()
+            vars(progress.rounds.selector).update(self._selector_before_fit)
         progress.queries = mark.queries
         progress.finished = False
         _save_checkpoint(path, progress)
@@ -520,6 +548,7 @@ class OnlineLearner:
         returns the roll-out steps asked."""
         trajectory = result.trajectory
         with clock("selector_fit"), _interrupts_deferred(self):
+            self._selector_before_fit = _attributes(rounds.selector)
             rounds.fit_selector()
         with clock("selector_score"), _interrupts_deferred(self):
             picked = rounds.flag(

@@ -228,10 +228,19 @@ def _sigint_on_call(owner, name, call, monkeypatch, after=False):
 
 
 @pytest.mark.parametrize(
-    "where", ["rollout", "policy_fit", "selector_fit", "labelling", "after_aggregation"]
+    ("make", "where"),
+    [
+        (needle_shiv, "rollout"),
+        (needle_shiv, "policy_fit"),
+        (needle_shiv, "selector_fit"),
+        (needle_shiv, "labelling"),
+        (needle_shiv, "after_aggregation"),
+        (needle_random, "labelling"),  # a selector whose fit counts the iterations
+        (needle_random, "selector_fit"),
+    ],
 )
 def test_ctrl_c_inside_an_iteration_checkpoints_the_finished_ones_whatever_the_interval(
-    where, tmp_path, monkeypatch, python_sigint, caplog
+    make, where, tmp_path, monkeypatch, python_sigint, caplog
 ):
     """Issue 38: with an interval longer than the run no checkpoint is due, yet Ctrl-C in
     iteration 2 writes one of iterations 0 and 1 (the iteration under way dropped, D rewound
@@ -243,27 +252,27 @@ def test_ctrl_c_inside_an_iteration_checkpoints_the_finished_ones_whatever_the_i
     from shiv.rounds import LearningRounds
 
     caplog.set_level(logging.INFO, logger="shiv.learner")
-    full, full_learner, _ = learn(needle_shiv)
+    full, full_learner, _ = learn(make)
     with monkeypatch.context() as patch:
         if where == "rollout":
             completed = _sigint_on_call(shiv.learner, "rollout", 3, patch)
         elif where == "policy_fit":
             completed = _sigint_on_call(shiv.rounds, "fit_policy", 3, patch)
         elif where == "selector_fit":
-            completed = _sigint_on_call(SHIV, "fit", 3, patch)
+            completed = _sigint_on_call(type(make()[2]), "fit", 3, patch)
         elif where == "labelling":
             completed = _sigint_on_call(shiv.learner.Supervisor, "label", 3, patch)
         else:
             completed = _sigint_on_call(LearningRounds, "aggregate", 3, patch, after=True)
         checkpoint = tmp_path / "learner.pkl"
         with pytest.raises(KeyboardInterrupt):
-            learn(needle_shiv, checkpoint, every_s=1e9)
+            learn(make, checkpoint, every_s=1e9)
     # A fit is never left half-done: the Ctrl-C waited for its end; anything else stops at once.
     assert (3 in completed) == (where in ("policy_fit", "selector_fit", "after_aggregation"))
     assert checkpoint.exists()
     assert "2 finished iterations checkpointed" in caplog.text
     seen: list[int] = []
-    resumed, learner, _ = learn(needle_shiv, checkpoint, seen=seen, every_s=1e9)
+    resumed, learner, _ = learn(make, checkpoint, seen=seen, every_s=1e9)
     assert seen == list(range(2, len(full)))
     np.testing.assert_equal(values(resumed), values(full))
     np.testing.assert_array_equal(learner.X_, full_learner.X_)
