@@ -8,6 +8,7 @@ seed build the same run.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import Any
 
@@ -19,10 +20,47 @@ from shiv.domains.base import ShivEnv
 from shiv.seeding import derive_seed
 from shiv.supervisor import Supervisor
 
+log = logging.getLogger(__name__)
+
+
+def takes_trial_seed(target: Any) -> bool:
+    """Whether the environment class ``target`` names takes ``trial_seed`` (True when it
+    cannot be told: a ``**kwargs`` constructor, a target that is no class)."""
+    from shiv.app.config import _constructor_keys
+
+    keys = _constructor_keys(target) if isinstance(target, str) else None
+    return keys is None or "trial_seed" in keys
+
 
 def build_env(cfg: DictConfig) -> ShivEnv:
-    """The domain's environment for trial ``cfg.seed``."""
-    return instantiate(cfg.domain.env, trial_seed=int(cfg.seed), _convert_="all")
+    """The domain's environment for trial ``cfg.seed``.
+
+    ``trial_seed`` (the track, the start pose, the clutter: what a seed of a sweep varies) is
+    passed to an environment whose constructor takes it; one that does not (your own, say)
+    is built without it, and one log line says that every seed then runs the same trial,
+    its episodes still starting from the seeds ``reset(seed=...)`` derives from the run's.
+    An environment without the :class:`ShivEnv` methods the learner calls is one line naming
+    its class and what it lacks.
+    """
+    target = cfg.domain.env.get("_target_")
+    if takes_trial_seed(target):
+        env = instantiate(cfg.domain.env, trial_seed=int(cfg.seed), _convert_="all")
+    else:
+        log.info(
+            "%s takes no trial_seed: every seed runs the same trial (its episodes still start "
+            "from reset(seed=...) seeds derived from seed=%d); add a trial_seed parameter to "
+            "vary the trial with the seed",
+            target,
+            int(cfg.seed),
+        )
+        env = instantiate(cfg.domain.env, _convert_="all")
+    from shiv.learner import check_env
+
+    try:
+        check_env(env)
+    except TypeError as err:
+        raise ConfigError(f"domain.env._target_={target!r} is not allowed: {err}") from err
+    return env
 
 
 def build_policy(cfg: DictConfig) -> Any:

@@ -21,8 +21,11 @@ from shiv.app.cli_errors import CONFIG_ERROR, explain
 from shiv.app.config import ConfigError, register_configs, validate
 from shiv.app.leftovers import note_output_folder, remove_hydra_leftovers, remove_new_folders
 from shiv.app.memory import prefer_small_pages
+from shiv.app.methods import register_resolvers
+from shiv.app.user_configs import register_user_configs
 
 register_configs()
+register_resolvers()  # ${shiv_budget_methods:...} of conf/sweep/budget.yaml
 # Our conf/hydra/launcher/ray.yaml extends the plugin's schema on purpose (local Ray by default).
 warnings.filterwarnings(
     "ignore", message=r"(?s).*'hydra/launcher/ray' is validated against ConfigStore schema.*"
@@ -136,6 +139,9 @@ def main() -> None:
     prefer_small_pages()
     if {"--help", "-h"} & set(sys.argv[1:]):
         skip_unused_group_listings()
+    if (problem := register_user_configs(sys.argv[1:])) is not None:
+        print(f"shiv-run: invalid config: {problem}", file=sys.stderr)
+        sys.exit(CONFIG_ERROR)
     if (problem := broken_group_file(sys.argv[1:])) is not None:
         print(f"shiv-run: {problem}", file=sys.stderr)
         sys.exit(CONFIG_ERROR)

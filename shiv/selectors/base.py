@@ -50,6 +50,9 @@ class QuerySelector(BaseEstimator):
     flag_reasons: tuple[str, ...] = ("risky",)
     #: How a figure or a person reads each of ``flag_reasons``, in the same order.
     flag_labels: tuple[str, ...] = ("risky",)
+    #: The kinds of policy it works with (``"classifier"``: discrete controls, ``"regressor"``:
+    #: continuous ones); the application lists the methods that fit a domain from it.
+    policy_kinds: tuple[str, ...] = ("classifier", "regressor")
 
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> QuerySelector:
         """Learn which states are risky from D = (X, U) and the policy fitted on it."""

@@ -32,6 +32,7 @@ class Confidence(QuerySelector):
 
     flag_reasons = ("low_margin",)
     flag_labels = ("low margin",)
+    policy_kinds = ("classifier",)  # a decision boundary: no regressor has one
 
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> Confidence:
         """Compute the threshold from the misclassified training states."""
