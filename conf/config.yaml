@@ -27,6 +27,8 @@ hydra:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${method.name}/seed${seed}/${hydra.job.override_dirname}
   callbacks:
+    failed_jobs:  # first here, so last when a sweep ends: its failed jobs, one line each
+      _target_: shiv.app.job_failures.FailedJobs
     new_folders:  # so that a refused config leaves no folder behind
       _target_: shiv.app.leftovers.RecordNewFolders
     sweep_summary:

@@ -15,10 +15,12 @@ from typing import Any
 import hydra
 import yaml
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from shiv.app.cli_errors import CONFIG_ERROR, explain
 from shiv.app.config import ConfigError, register_configs, validate
+from shiv.app.job_failures import SWEEP_FAILED, clear_failure, failed_lines, record_failure
 from shiv.app.leftovers import note_output_folder, remove_hydra_leftovers, remove_new_folders
 from shiv.app.memory import prefer_small_pages
 from shiv.app.methods import register_resolvers
@@ -49,6 +51,23 @@ def _hydra_main(cfg: DictConfig) -> float:
         print(f"shiv-run: invalid config: {err}", file=sys.stderr)
         remove_hydra_leftovers(Path(HydraConfig.get().runtime.output_dir))
         sys.exit(CONFIG_ERROR)
+    hydra_cfg = HydraConfig.get()
+    if hydra_cfg.mode != RunMode.MULTIRUN:
+        return _task(cfg)
+    job_dir = hydra_cfg.runtime.output_dir
+    clear_failure(job_dir)
+    try:
+        return _task(cfg)
+    except Exception as err:  # one job's failure is recorded; the sweep goes on
+        overrides = list(hydra_cfg.overrides.task)
+        if not record_failure(job_dir, overrides, err):
+            raise  # unrecorded, the launching process would not know: Hydra's own way
+        return float("nan")
+
+
+def _task(cfg: DictConfig) -> float:
+    """The job: the run (or the query-selection experiment) ``cfg`` describes; the final
+    iteration's cost."""
     ensure_writable(Path(cfg.output_dir))
     if cfg.experiment == "query_selection":
         from shiv.app.query_selection import run_query_selection
@@ -150,6 +169,10 @@ def main() -> None:
     except KeyboardInterrupt as stop:
         print(f"shiv-run: {interrupted_line(stop)}", file=sys.stderr)
         sys.exit(130)
+    if lines := failed_lines():
+        for line in lines:
+            print(f"shiv-run: {line}", file=sys.stderr)
+        sys.exit(SWEEP_FAILED)
 
 
 def interrupted_line(stop: KeyboardInterrupt) -> str:
