@@ -29,6 +29,8 @@ hydra:
   callbacks:
     failed_jobs:  # first here, so last when a sweep ends: its failed jobs, one line each
       _target_: shiv.app.job_failures.FailedJobs
+    nothing_to_compare:  # after the summary: a D0 policy that already matches the supervisor
+      _target_: shiv.app.sweep_notes.NothingToCompare
     new_folders:  # so that a refused config leaves no folder behind
       _target_: shiv.app.leftovers.RecordNewFolders
     sweep_summary:

@@ -41,6 +41,7 @@ _PUBLIC = {
     "rollout": "shiv.rollout",
     "LearningRounds": "shiv.rounds",
     "derive_seed": "shiv.seeding",
+    "ShivWarning": "shiv.notices",
     "MMD": "shiv.selectors",
     "SHIV": "shiv.selectors",
     "AskAlways": "shiv.selectors",
@@ -76,6 +77,7 @@ if TYPE_CHECKING:
     from shiv.evaluation import Evaluation, evaluate, supervisor_evaluation
     from shiv.kernels import KernelEngine
     from shiv.learner import IterationResult, OnlineLearner
+    from shiv.notices import ShivWarning
     from shiv.rollout import Trajectory, rollout
     from shiv.rounds import LearningRounds
     from shiv.seeding import derive_seed
@@ -114,6 +116,7 @@ __all__ = [
     "SafetyClassifier",
     "Selector",
     "ShivEnv",
+    "ShivWarning",
     "Supervisor",
     "Trajectory",
     "Evaluation",

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -40,6 +41,7 @@ from sklearn.base import is_classifier
 
 from shiv.domains.base import ShivEnv
 from shiv.learner import OnlineLearner
+from shiv.notices import ShivWarning
 from shiv.policies.losses import as_class_labels, as_control_matrix, l2_errors
 from shiv.selectors import SHIV
 from shiv.supervisor import Supervisor, stack_controls
@@ -66,11 +68,39 @@ DEVELOPMENT_SEED = 5000
 
 @dataclass(frozen=True)
 class TuningResult:
-    """What :func:`tune_bandwidths` measured: the grid table and the chosen bandwidths."""
+    """What :func:`tune_bandwidths` measured: the grid table and the chosen bandwidths.
+
+    ``flat``: every grid point's loss is within the tolerance of the best one's, so the loss
+    told none apart and the choice rests on the labels alone (:func:`flat_loss_note`).
+    """
 
     table: pd.DataFrame
     sigma: float
     sigma_r: float
+    flat: bool = False
+
+
+#: How the flat-loss notice begins (the application filters the library's warning by it, as
+#: it reports the same note itself, also for a cached grid table).
+FLAT_LOSS = "bandwidth grid search: the held-out loss is flat across the grid"
+
+
+def flat_loss_note(table: pd.DataFrame) -> str | None:
+    """The notice for a grid table (with :func:`choose`'s columns) whose every point is
+    within the tolerance of the best loss, None otherwise (or for a grid of one point):
+    the loss then cannot tell the bandwidths apart, and the chosen point is merely the one
+    that asked fewest labels."""
+    if len(table) < 2 or not bool(table["within_tolerance"].astype(bool).all()):
+        return None
+    loss = table["loss"].astype(float)
+    row = table[table["chosen"].astype(bool)].iloc[0]
+    return (
+        f"{FLAT_LOSS} ({loss.min():.4g} to {loss.max():.4g} over {len(table)} points, every "
+        f"one within the tolerance of the best): it cannot tell the bandwidths apart, so the "
+        f"choice (sigma={row['sigma']:g}, sigma_r={row['sigma_r']:g}) is only the point that "
+        "asked fewest labels; widen the grid, run more iterations or another trial, or keep "
+        "the paper's values"
+    )
 
 
 def choose(table: pd.DataFrame, tolerance: float = 0.1) -> pd.DataFrame:
@@ -158,8 +188,10 @@ def tune_bandwidths(
     Returns
     -------
     TuningResult
-        ``table`` (one row per grid point, :data:`TABLE_COLUMNS`) and the chosen
-        ``sigma`` and ``sigma_r``.
+        ``table`` (one row per grid point, :data:`TABLE_COLUMNS`), the chosen ``sigma`` and
+        ``sigma_r``, and ``flat``. A loss flat across the grid (every point within the
+        tolerance of the best) also gives a :class:`shiv.ShivWarning` saying so: the choice
+        is then the point that asked fewest labels, not one the loss preferred.
     """
     if not sigmas or not sigma_rs:
         raise ValueError("sigmas and sigma_rs must each hold at least one bandwidth")
@@ -193,7 +225,10 @@ def tune_bandwidths(
             on_trial(row)
     table = choose(pd.DataFrame(rows), tolerance)[list(TABLE_COLUMNS)]
     picked = table[table["chosen"]].iloc[0]
-    return TuningResult(table, float(picked["sigma"]), float(picked["sigma_r"]))
+    note = flat_loss_note(table)
+    if note is not None:
+        warnings.warn(note, ShivWarning, stacklevel=2)
+    return TuningResult(table, float(picked["sigma"]), float(picked["sigma_r"]), note is not None)
 
 
 def log_grid(center: float, octaves: int = 2) -> list[float]:

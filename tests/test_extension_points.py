@@ -131,7 +131,8 @@ def test_each_method_schema_is_its_constructor_plus_the_application_keys(name):
         for p in inspect.signature(cls.__init__).parameters.values()
         if p.name != "self" and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
     ]
-    expected = [p.name for p in parameters if p.name not in RUN_SUPPLIED]
+    # budget (RandomQuery's) is one of the application's keys: it stays last, once.
+    expected = [p.name for p in parameters if p.name not in (*RUN_SUPPLIED, *METHOD_ONLY_KEYS)]
     fields = [f.name for f in dataclasses.fields(schema)]
     assert fields == ["_target_", "name", *expected, "match_dir", "budget"]
     assert set(METHOD_ONLY_KEYS) <= set(fields)

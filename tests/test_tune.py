@@ -66,6 +66,38 @@ def test_a_choice_at_the_edge_of_the_grid_is_noted():
     assert at_grid_edge(edge, ["sigma_r"]) == []  # a single value is no grid
 
 
+def test_a_flat_loss_is_said_not_chosen_silently():
+    """Issue 38 (Pendulum): the loss was about 2.0 at every grid point and the search picked
+    the point asking fewest labels without a word."""
+    from shiv.app.tune import tuning_notes
+    from shiv.tuning import flat_loss_note
+
+    flat = choose(table([[1, 1, 300, 2.01], [2, 1, 100, 2.05], [4, 1, 90, 2.00]]), 0.1)
+    note = flat_loss_note(flat)
+    assert note.startswith("bandwidth grid search: the held-out loss is flat across the grid")
+    assert "2 to 2.05 over 3 points" in note and "(sigma=4, sigma_r=1)" in note
+    assert note in tuning_notes(flat, ["sigma"])
+    steep = choose(table([[1, 1, 300, 0.1], [2, 1, 100, 0.1], [4, 1, 90, 0.5]]), 0.1)
+    assert flat_loss_note(steep) is None and flat_loss_note(choose(table([[1, 1, 9, 1]]))) is None
+
+
+def test_the_library_search_warns_when_its_loss_is_flat(monkeypatch):
+    import shiv.tuning
+    from shiv import ShivWarning
+
+    monkeypatch.setattr(shiv.tuning, "held_out_loss", lambda *args: np.full(5, 2.0))
+    from point_reach import PointReachEnv
+    from sklearn.kernel_ridge import KernelRidge
+
+    env = PointReachEnv(trial_seed=5000)
+    X0 = np.random.default_rng(0).normal(size=(10, 2))
+    with pytest.warns(ShivWarning, match="flat across the grid"):
+        result = tune_bandwidths(
+            env, KernelRidge(), (X0, X0 * 0.1), [0.5, 5.0], [1.0], horizon=5, iterations=1
+        )
+    assert result.flat and result.table["within_tolerance"].all()
+
+
 def test_the_domain_grids_surround_the_paper_values():
     assert default_grid("needle", 2.0) == [0.5, 1.0, 2.0, 4.0, 8.0]
     assert default_grid("grasping", 6.0)[0] == 1.5

@@ -142,12 +142,20 @@ def test_an_existing_read_only_output_dir_fails_before_any_work(tmp_path):
     [
         (
             ["method.sigm=4"],
-            "method.sigm is not a key of method (shiv); its keys are budget, carve_out",
+            "method.sigm is not a key of method (shiv) (did you mean method.sigma?); its keys "
+            "are budget, carve_out",
         ),
-        (["domain.env.horizn=5"], "domain.env.horizn is not a key of domain.env (needle)"),
+        (
+            ["domain.env.horizn=5"],
+            "domain.env.horizn is not a key of domain.env (needle) (did you mean "
+            "domain.env.horizon?)",
+        ),
         (["policy.estimator.alpha=2"], "KernelRidge takes it: add it with +policy.estimator.alpha"),
-        (["sed=3"], "sed is not a key of the config; its keys are audit, cache_dir, check"),
+        (["sed=3"], "sed is not a key of the config (did you mean seed?); its keys are audit"),
+        (["metod=shiv"], "metod is not a key of the config (did you mean method?)"),
         (["method=nope"], "method=nope is not an option of method; its options are confidence"),
+        (["domain=drving"], "domain=drving is not an option of domain (did you mean driving?)"),
+        (["scale=qiuck"], "(did you mean quick?)"),
         (["method.nu=abc"], "method.nu=abc is not allowed: Value 'abc'"),
         (["seed=abc"], "seed=abc is not allowed: Value 'abc' of type 'str' could not be"),
         (["method.sigma=["], "cannot read the override 'method.sigma=['"),

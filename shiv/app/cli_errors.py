@@ -13,9 +13,10 @@ the same status.
 
 from __future__ import annotations
 
+import difflib
 import errno
 import re
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -197,10 +198,22 @@ def unknown_key(err: HydraException, cause: OmegaConfBaseException) -> str | Non
             f"{full_key} is not set in {label}, but {cls} takes it: add it with +{given} "
             f"(its keys are {_key_list(keys)})"
         )
-    line = f"{full_key} is not a key of {label}; its keys are {_key_list(keys)}"
+    guess = did_you_mean(key, [*map(str, keys), *settable], path)
+    line = f"{full_key} is not a key of {label}{guess}; its keys are {_key_list(keys)}"
     if settable:
         line += f" ({cls} also takes {_key_list(settable)}: add one with +{path}.KEY=VALUE)"
     return line
+
+
+def did_you_mean(word: str, candidates: Iterable[str], prefix: str = "") -> str:
+    """`` (did you mean method?)`` for the candidate closest to a misspelt ``word`` (none
+    close enough: ""); ``prefix`` is the dotted path the candidate is shown under."""
+    names = sorted({c for c in candidates if c and not c.startswith("_")})
+    close = difflib.get_close_matches(word, names, n=1, cutoff=0.6)
+    if not close:
+        return ""
+    shown = f"{prefix}.{close[0]}" if prefix else close[0]
+    return f" (did you mean {shown}?)"
 
 
 def explain_hydra(err: HydraException) -> str:
@@ -208,8 +221,9 @@ def explain_hydra(err: HydraException) -> str:
     if isinstance(err, MissingConfigException) and "/" in (err.missing_cfg_file or ""):
         group, _, option = err.missing_cfg_file.rpartition("/")
         if err.options:
+            guess = did_you_mean(option, err.options)
             return (
-                f"{group}={option} is not an option of {group}; its options are "
+                f"{group}={option} is not an option of {group}{guess}; its options are "
                 f"{', '.join(err.options)}"
             )
     if isinstance(err, OverrideParseException):

@@ -37,6 +37,7 @@ from hydra.utils import get_class
 from omegaconf import MISSING, SI, DictConfig, OmegaConf
 
 from shiv.app.bookkeeping import BOOKKEEPING
+from shiv.app.methods import fitting_methods_text
 from shiv.app.signatures import SHIV, KernelEngine, OnlineLearner, class_stub
 from shiv.params import InvalidParameterError, is_finite_number
 from shiv.rounds import STORAGE_DTYPES
@@ -271,7 +272,7 @@ def method_schema(name: str, target: str) -> type:
         ("name", str, field(default=name)),
     ]
     for key, parameter in inspect.signature(cls.__init__).parameters.items():
-        if key == "self" or key in RUN_SUPPLIED or parameter.kind in _VARIADIC:
+        if key in ("self", *RUN_SUPPLIED, *METHOD_ONLY_KEYS) or parameter.kind in _VARIADIC:
             continue
         fields.append(_method_field(key, parameter, hints.get(key, Any)))
     fields += [
@@ -744,7 +745,7 @@ def validate(cfg: DictConfig) -> None:
             "method",
             "confidence",
             f"the confidence selector needs a classifier policy, but policy={cfg.policy.name} "
-            "is a regressor (choose method=dagger, shiv, novelty, mmd or qbc)",
+            f"is a regressor (choose {fitting_methods_text(cfg.policy.kind)})",
         )
     for group in ("domain", "policy", "method", "scale"):
         OmegaConf.to_container(cfg[group], resolve=True, throw_on_missing=True)

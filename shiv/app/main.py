@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import string
 import sys
@@ -43,8 +44,31 @@ def ensure_writable(folder: Path) -> None:
         pass
 
 
+def log_shiv_warnings() -> None:
+    """Every :class:`shiv.ShivWarning` (a notice that changes a result, e.g. the matched
+    random control asking fewer than it matches) becomes a WARNING line of the ``shiv``
+    logger, in the run's log and on the console, each time it is raised (Python would print
+    it to stderr once per place). Other warnings are shown as before."""
+    from shiv.notices import LOGGER_NAME, ShivWarning
+
+    shown = warnings.showwarning
+    if getattr(shown, "shiv_logs", False):
+        return
+
+    def show(message: Any, category: Any, filename: str, lineno: int, *args: Any) -> None:
+        if issubclass(category, ShivWarning):
+            logging.getLogger(LOGGER_NAME).warning("%s", message)
+        else:
+            shown(message, category, filename, lineno, *args)
+
+    show.shiv_logs = True  # type: ignore[attr-defined]
+    warnings.showwarning = show
+    warnings.filterwarnings("always", category=ShivWarning)
+
+
 @hydra.main(config_path="pkg://shiv.conf", config_name="config", version_base="1.3")
 def _hydra_main(cfg: DictConfig) -> float:
+    log_shiv_warnings()
     try:
         validate(cfg)
     except ConfigError as err:

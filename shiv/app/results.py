@@ -240,3 +240,54 @@ def plot_run(csv_path: Path, png_path: Path) -> Path:
     import pandas as pd
 
     return save_figure_atomic(run_figure(pd.read_csv(csv_path)), png_path)
+
+
+def run_summary(cfg: DictConfig, frame: pd.DataFrame, unit: str = "cost") -> str:
+    """The closing line of a learning run: its final cost against the supervisor's on the
+    same measure, the normalised performance, the labels, and which C_sup that is.
+
+    Two supervisor costs are written, measured on different start states: ``supervisor_cost``
+    (the supervisor driving ``domain.supervisor_episodes`` roll-outs itself, from the first
+    learning roll-outs' starts; the "supervisor" beside each iteration's roll-out cost in the
+    log) and ``supervisor_eval_cost`` (the supervisor on the evaluation episodes' own starts,
+    the ones each policy is scored on; the run's figure and the reproduction normalise by
+    it). Where evaluation episodes were run, the line compares the final policy's
+    evaluation cost with the latter, as the figure does.
+    """
+    from shiv.experiments.measures import can_normalise
+
+    evaluated = "eval_cost" in frame and frame["eval_cost"].notna().any()
+    cost, sup = ("eval_cost", "supervisor_eval_cost") if evaluated else ("cost", "supervisor_cost")
+    suffix = "" if unit == "cost" else f" {unit}"
+    final, base = float(frame[cost].iloc[-1]), float(frame[cost].iloc[0])
+    c_sup = float(frame[sup].iloc[0])
+    if evaluated:
+        episodes = int(cfg.eval_episodes)
+        plural = "s" if episodes != 1 else ""
+        measured = (
+            f"(supervisor_eval_cost: both on the same {episodes} evaluation episode{plural}, "
+            f"as in the run's figure; the 'supervisor "
+            f"{float(frame['supervisor_cost'].iloc[0]):.4g}' of the iteration lines is "
+            "supervisor_cost, the supervisor driving from the learning roll-outs' start)"
+        )
+    else:
+        measured = (
+            "(supervisor_cost: the supervisor driving from the learning roll-outs' start; no "
+            "evaluation episodes, so both are single roll-outs)"
+        )
+    if can_normalise(base, c_sup):
+        performance = (
+            f"normalised performance {(base - final) / (base - c_sup):.3f} "
+            f"((C_base - C) / (C_base - C_sup), C_base {base:.4g}{suffix}: the D0 policy's)"
+        )
+    else:
+        performance = (
+            f"normalised performance undefined: the D0 policy ({base:.4g}{suffix}) already "
+            "matches the supervisor, so there is nothing to learn or compare here"
+        )
+    return (
+        f"{frame['domain'].iloc[0]}/{frame['method'].iloc[0]} seed {int(frame['seed'].iloc[0])}: "
+        f"final cost {final:.4g}{suffix}, the supervisor's {c_sup:.4g}{suffix} "
+        f"{measured}; {performance}; {int(frame['states_labeled'].iloc[-1])} states labelled "
+        f"online (|D0| = {int(frame['d0_size'].iloc[0])})"
+    )

@@ -29,9 +29,11 @@ from shiv.app.results import (
     RESULTS_FILE,
     RUN_PICTURE,
     RunFacts,
+    cost_unit,
     iteration_rows,
     parameter_columns,
     plot_run,
+    run_summary,
 )
 from shiv.app.run_identity import (
     CHECKPOINT_PREFIX,
@@ -123,10 +125,11 @@ def run(
             lambda: env.save_rollout_pictures(visited_states(history[-1].trajectory), out),
             lambda: plot_run(csv_path, out / RUN_PICTURE),
         )
-    env.close()
     ended_by = "iterations" if len(history) == int(cfg.iterations) + 1 else "stop_cost"
     write_manifest(out, fingerprint, len(results), ended_by)
     checkpoint.unlink(missing_ok=True)
+    log.info("%s", run_summary(cfg, results, getattr(env, "cost_unit", "cost")))
+    env.close()
     return results
 
 
@@ -148,6 +151,7 @@ def reuse_finished(cfg: DictConfig, out: Path, fingerprint: str) -> pd.DataFrame
         return None
     log.info("%s already holds a finished run of this config; not recomputed", out)
     mark_reused(out, fingerprint)
+    log.info("%s", run_summary(cfg, done, cost_unit(done) or "cost"))
     if cfg.pictures and not (out / RUN_PICTURE).is_file():
         draw_best_effort(out, lambda: plot_run(out / RESULTS_FILE, out / RUN_PICTURE))
     return done

@@ -29,6 +29,7 @@ import hashlib
 import json
 import logging
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +40,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from shiv.app.config import AUTO, AUTO_KEYS, ConfigError, register_configs, validate
 from shiv.atomic import write_csv_atomic
-from shiv.tuning import log_grid, tune_bandwidths
+from shiv.tuning import FLAT_LOSS, flat_loss_note, log_grid, tune_bandwidths
 
 log = logging.getLogger(__name__)
 
@@ -152,19 +153,23 @@ def search(cfg: DictConfig, keys: list[str]) -> pd.DataFrame:
         )
 
     try:
-        result = tune_bandwidths(
-            env,
-            build_policy(trial),
-            lambda s: collect_demonstrations(env, int(cfg.demo_episodes), int(cfg.demo_horizon), s),
-            grid["sigma"],
-            grid["sigma_r"],
-            horizon=int(cfg.horizon),
-            iterations=int(cfg.tune.iterations),
-            seed=seed,
-            tolerance=float(cfg.tune.tolerance),
-            make_selector=selector,
-            on_trial=report,
-        )
+        with warnings.catch_warnings():  # the flat-loss note is reported with the table
+            warnings.filterwarnings("ignore", message=FLAT_LOSS)
+            result = tune_bandwidths(
+                env,
+                build_policy(trial),
+                lambda s: collect_demonstrations(
+                    env, int(cfg.demo_episodes), int(cfg.demo_horizon), s
+                ),
+                grid["sigma"],
+                grid["sigma_r"],
+                horizon=int(cfg.horizon),
+                iterations=int(cfg.tune.iterations),
+                seed=seed,
+                tolerance=float(cfg.tune.tolerance),
+                make_selector=selector,
+                on_trial=report,
+            )
     finally:
         env.close()
     return result.table
@@ -209,6 +214,13 @@ def at_grid_edge(table: pd.DataFrame, keys: list[str]) -> list[str]:
     return notes
 
 
+def tuning_notes(table: pd.DataFrame, keys: list[str]) -> list[str]:
+    """What a grid table warrants saying: a chosen value at the grid's edge
+    (:func:`at_grid_edge`), a loss flat across the grid (:func:`shiv.tuning.flat_loss_note`)."""
+    flat = flat_loss_note(table)
+    return [*at_grid_edge(table, keys), *([flat] if flat is not None else [])]
+
+
 def format_table(table: pd.DataFrame) -> str:
     """The grid table as text: sigma, sigma_r, surrogate loss, labels, and the choice."""
     shown = table.copy()
@@ -237,7 +249,7 @@ def resolve_auto_bandwidths(
         ", ".join(f"{k} = {v:g}" for k, v in values.items()),
         format_table(table),
     )
-    for note in at_grid_edge(table, keys):
+    for note in tuning_notes(table, keys):
         log.warning("tuning: %s", note)
     if run_dir is not None:
         write_csv_atomic(table, Path(run_dir) / GRID_FILE)
@@ -278,7 +290,7 @@ def _hydra_main(cfg: DictConfig) -> None:
     print(format_table(table))
     paper = {key: float(cfg.domain[key]) for key in keys}
     print("chosen: " + ", ".join(f"{k} = {v:g} (paper: {paper[k]:g})" for k, v in values.items()))
-    for note in at_grid_edge(table, keys):
+    for note in tuning_notes(table, keys):
         print(f"note: {note}")
 
 

@@ -40,8 +40,9 @@ class Confidence(QuerySelector):
         if not is_classifier(policy):
             raise TypeError(
                 f"Confidence needs a classifier policy (distance to a decision boundary); got "
-                f"{type(policy).__name__}, a regressor (continuous controls): use SHIV, "
-                "NoveltyOCSVM, MMD or QueryByCommittee"
+                f"{type(policy).__name__}, a regressor (continuous controls): use any other "
+                "selector (SHIV, NoveltyOCSVM, MMD, QueryByCommittee, EnsembleVariance, "
+                "SafetyClassifier, NearestNeighbourDistance, RandomQuery or AskAlways)"
             )
         classes = getattr(policy, "classes_", None)
         self.policy_ = policy

@@ -8,11 +8,13 @@ this control.
 from __future__ import annotations
 
 import logging
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
 from sklearn.base import BaseEstimator
 
+from shiv.notices import ShivWarning
 from shiv.params import InvalidParameterError, check_int, check_real
 from shiv.selectors.base import QuerySelector, check_states, check_training_data
 
@@ -30,9 +32,14 @@ class RandomQuery(QuerySelector):
         Number of states to flag at each online iteration k = 0, 1, ... (e.g. the queries a
         SHIV run made at each of its iterations: the matched control). Iteration k flags
         exactly counts[k] states whenever the roll-out has that many; a shorter roll-out
-        (an episode that ended early) has all its states flagged, and one log line says
-        so. Beyond the end of the list the last count is used. Exactly one of ``rate`` and
-        ``counts`` must be given.
+        (an episode that ended early) has all its states flagged, and a
+        :class:`shiv.ShivWarning` says how many fewer than matched (the comparison is then
+        not at equal labels). Beyond the end of the list the last count is used.
+    budget : float in (0, 1] or None
+        The share of each roll-out asked, as ``method=random method.budget=b`` on the
+        command line: the same as ``rate=b`` (random at budget b is the reference of every
+        selector's ``budget=b``). Exactly one of ``rate``, ``counts`` and ``budget`` must
+        be given.
     random_state : int or None
         Seeds the draws; iteration k draws from ``default_rng([random_state, k])``, so
         scoring the same roll-out twice flags the same states.
@@ -55,10 +62,12 @@ class RandomQuery(QuerySelector):
         rate: float | None = None,
         counts: Sequence[int] | None = None,
         random_state: int | None = None,
+        budget: float | None = None,
     ) -> None:
         self.rate = rate
         self.counts = counts
         self.random_state = random_state
+        self.budget = budget
 
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> RandomQuery:
         """Check the parameters and D; advance to the next iteration's draw."""
@@ -89,7 +98,11 @@ class RandomQuery(QuerySelector):
         if self.counts is not None:
             counts = list(self.counts)
             return int(counts[min(self.iteration_, len(counts) - 1)])
-        return int(round(float(self.rate) * n_states))
+        return int(round(float(self._share()) * n_states))
+
+    def _share(self) -> float:
+        """The share asked: ``rate``, or ``budget`` (the same thing, named as the CLI's)."""
+        return self.rate if self.rate is not None else self.budget
 
     def score(self, X: np.ndarray) -> np.ndarray:
         """This iteration's draw (n,): ``n_to_flag(len(X))`` random states in (0, 1], the
@@ -100,13 +113,12 @@ class RandomQuery(QuerySelector):
         wanted = self._wanted(n)
         if wanted > n and getattr(self, "_short_logged", None) != self.iteration_:
             self._short_logged = self.iteration_
-            log.info(
-                "random control: iteration %d asks all %d roll-out states, %d fewer than the "
-                "%d it matches (the roll-out ended early)",
-                self.iteration_,
-                n,
-                wanted - n,
-                wanted,
+            warnings.warn(
+                f"random control: iteration {self.iteration_} asks all {n} roll-out states, "
+                f"{wanted - n} fewer than the {wanted} it matches (its roll-out is shorter: an "
+                "episode that ended early), so it is not at equal labels there",
+                ShivWarning,
+                stacklevel=2,
             )
         seed = 0 if self.random_state is None else int(self.random_state)
         rng = np.random.default_rng([seed, self.iteration_])
@@ -116,15 +128,18 @@ class RandomQuery(QuerySelector):
         return np.where(risky, 1.0 - order, -order)
 
     def check_params(self) -> None:
-        """Exactly one of rate (in (0, 1]) and counts (a non-empty list of integers >= 0);
-        :class:`shiv.params.InvalidParameterError` (ValueError) if not."""
-        if (self.rate is None) == (self.counts is None):
+        """Exactly one of rate and budget (a share in (0, 1]) and counts (a non-empty list of
+        integers >= 0); :class:`shiv.params.InvalidParameterError` (ValueError) if not."""
+        given = [k for k in ("rate", "counts", "budget") if getattr(self, k) is not None]
+        if len(given) != 1:
             raise ValueError(
-                "RandomQuery needs exactly one of rate (a share of states) and counts "
-                f"(states per iteration); got rate={self.rate!r}, counts={self.counts!r}"
+                "RandomQuery needs exactly one of rate (a share of states), budget (the same, "
+                "as the command line's method.budget) and counts (states per iteration); got "
+                f"rate={self.rate!r}, counts={self.counts!r}, budget={self.budget!r}"
             )
-        if self.rate is not None:
-            check_real(self.rate, "rate", low=0.0, high=1.0, closed="right")
+        if self.counts is None:
+            name = given[0]
+            check_real(getattr(self, name), name, low=0.0, high=1.0, closed="right")
             return
         counts = list(self.counts)
         allowed = "a non-empty list of integers >= 0"
