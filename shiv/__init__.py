@@ -24,6 +24,8 @@ application lives in :mod:`shiv.app`; nothing here imports it.
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 from typing import TYPE_CHECKING, Any
 
 #: Where each public name lives. They are imported on first use (PEP 562), so that
@@ -66,6 +68,25 @@ def __getattr__(name: str) -> Any:
     value = getattr(importlib.import_module(module), name)
     globals()[name] = value
     return value
+
+
+class _Package(types.ModuleType):
+    """``shiv.rollout`` is the function, as ``from shiv import rollout`` promises, though a
+    submodule of that name exists: importing the submodule (which sets it as an attribute of
+    its package) must not replace the function (``from shiv.rollout import ...`` and
+    ``sys.modules`` still give the module)."""
+
+    @property
+    def rollout(self) -> Any:
+        return __getattr__("rollout") if "rollout" not in vars(self) else vars(self)["rollout"]
+
+    @rollout.setter
+    def rollout(self, value: Any) -> None:
+        if not isinstance(value, types.ModuleType):
+            vars(self)["rollout"] = value
+
+
+sys.modules[__name__].__class__ = _Package
 
 
 def __dir__() -> list[str]:

@@ -162,15 +162,15 @@ def test_config_dirs_come_from_every_way_hydra_takes_them(tmp_path):
     assert config_dirs(["--config-dir", str(tmp_path / "missing")]) == []
 
 
-def test_the_methods_that_fit_each_kind_of_policy(compose_cfg):
-    compose_cfg([])  # registers the packaged methods
-    regressor, classifier = methods_that_fit("regressor"), methods_that_fit("classifier")
+def test_the_methods_that_fit_each_kind_of_policy():
+    from shiv.app.config import METHOD_SCHEMAS as ALL
+
+    regressor, classifier = methods_that_fit("regressor", ALL), methods_that_fit("classifier", ALL)
     assert "confidence" not in regressor and set(classifier) - set(regressor) == {"confidence"}
-    assert len(regressor) == 10 and fitting_methods_text("regressor").endswith(
-        "shiv or shiv_code_b"
-    )
-    assert budget_methods("regressor").split(",")[0] == "random"
-    at_a_budget = budget_methods("classifier").split(",")
+    assert len(regressor) == 10
+    assert fitting_methods_text("regressor", ALL).endswith("shiv or shiv_code_b")
+    assert budget_methods("regressor", ALL).split(",")[0] == "random"
+    at_a_budget = budget_methods("classifier", ALL).split(",")
     assert "dagger" not in at_a_budget and "confidence" in at_a_budget
 
 
@@ -178,9 +178,10 @@ def test_the_methods_that_fit_each_kind_of_policy(compose_cfg):
 def test_the_budget_sweep_of_a_domain_sweeps_the_methods_that_fit_it(
     compose_cfg, domain, confidence
 ):
+    from shiv.app.config import METHOD_SCHEMAS
     from shiv.app.methods import register_resolvers
 
-    register_resolvers()
+    register_resolvers(METHOD_SCHEMAS)
     cfg = compose_cfg(["sweep=budget", f"domain={domain}"], hydra_cfg=True)
     params = OmegaConf.to_container(cfg.hydra.sweeper.params, resolve=True)
     assert ("confidence" in params["method"].split(",")) == confidence

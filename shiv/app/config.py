@@ -745,7 +745,7 @@ def validate(cfg: DictConfig) -> None:
             "method",
             "confidence",
             f"the confidence selector needs a classifier policy, but policy={cfg.policy.name} "
-            f"is a regressor (choose {fitting_methods_text(cfg.policy.kind)})",
+            f"is a regressor (choose {fitting_methods_text(cfg.policy.kind, METHOD_SCHEMAS)})",
         )
     for group in ("domain", "policy", "method", "scale"):
         OmegaConf.to_container(cfg[group], resolve=True, throw_on_missing=True)

@@ -20,7 +20,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from shiv.app.cli_errors import CONFIG_ERROR, explain
-from shiv.app.config import ConfigError, register_configs, validate
+from shiv.app.config import METHOD_SCHEMAS, ConfigError, register_configs, validate
 from shiv.app.job_failures import SWEEP_FAILED, clear_failure, failed_lines, record_failure
 from shiv.app.leftovers import note_output_folder, remove_hydra_leftovers, remove_new_folders
 from shiv.app.memory import prefer_small_pages
@@ -28,7 +28,7 @@ from shiv.app.methods import register_resolvers
 from shiv.app.user_configs import register_user_configs
 
 register_configs()
-register_resolvers()  # ${shiv_budget_methods:...} of conf/sweep/budget.yaml
+register_resolvers(METHOD_SCHEMAS)  # ${shiv_budget_methods:...} of conf/sweep/budget.yaml
 # Our conf/hydra/launcher/ray.yaml extends the plugin's schema on purpose (local Ray by default).
 warnings.filterwarnings(
     "ignore", message=r"(?s).*'hydra/launcher/ray' is validated against ConfigStore schema.*"

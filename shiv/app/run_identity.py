@@ -60,6 +60,14 @@ def exact_floats() -> dict[str, str]:
     return {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
 
 
+def __getattr__(name: str) -> dict[str, str]:
+    """``EXACT_FLOATS``, the keywords of :func:`exact_floats`, computed when first read (its
+    pandas import is not paid by ``shiv-run --help``)."""
+    if name == "EXACT_FLOATS":
+        return exact_floats()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 @cache
 def code_fingerprint() -> str:
     """A hash of every Python source file of the installed ``shiv`` package."""
