@@ -66,7 +66,8 @@ hydra:
                or you in a window (driving and grasping only: the needle stays scripted;
                needs pip install -e '.[human]'); demonstrator=human: you also give D0
       sweep    ${shiv_options:sweep}
-               a paper artifact, with -m (default: none)
+               a paper artifact, with -m (default: none); budget: every selector against
+               random at equal budgets, on any domain (yours: --config-dir DIR domain=NAME)
       hydra/launcher   basic | joblib | ray | submitit_local | submitit_slurm   (with -m)
 
       Examples:
