@@ -27,6 +27,10 @@ hydra:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${method.name}/seed${seed}/${hydra.job.override_dirname}
   callbacks:
+    failed_jobs:  # first here, so last when a sweep ends: its failed jobs, one line each
+      _target_: shiv.app.job_failures.FailedJobs
+    nothing_to_compare:  # after the summary: a D0 policy that already matches the supervisor
+      _target_: shiv.experiments.pipeline.sweep_notes.NothingToCompare
     new_folders:  # so that a refused config leaves no folder behind
       _target_: shiv.app.leftovers.RecordNewFolders
     sweep_summary:
@@ -62,7 +66,8 @@ hydra:
                or you in a window (driving and grasping only: the needle stays scripted;
                needs pip install -e '.[human]'); demonstrator=human: you also give D0
       sweep    ${shiv_options:sweep}
-               a paper artifact, with -m (default: none)
+               a paper artifact, with -m (default: none); budget: every selector against
+               random at equal budgets, on any domain (yours: --config-dir DIR domain=NAME)
       hydra/launcher   basic | joblib | ray | submitit_local | submitit_slurm   (with -m)
 
       Examples:

@@ -59,6 +59,8 @@ import pandas as pd
 from scipy import stats
 
 from shiv.experiments.registry import PAPER_THRESHOLDS
+from shiv.normalise import MIN_RELATIVE_SPAN as MIN_RELATIVE_SPAN
+from shiv.normalise import can_normalise as can_normalise
 from shiv.seeding import derive_rng
 
 RUN_KEYS = ["method", "seed"]
@@ -143,23 +145,6 @@ def normalisation_constants(frame: pd.DataFrame) -> tuple[float, float]:
     c_base = float(frame.loc[frame["iteration"] == 0, "cost"].mean())
     c_sup = float(frame.groupby("seed")["supervisor_cost"].first().mean())
     return c_base, c_sup
-
-
-#: C_base - C_sup at or below this share of C_base is too small to normalise by: the
-#: normalised curve would be noise divided by almost nothing (quick needle: 1.370 vs 1.356).
-MIN_RELATIVE_SPAN = 0.05
-
-
-def can_normalise(c_base: float, c_sup: float) -> bool:
-    """Whether (C_base - C) / (C_base - C_sup) is meaningful: the D0 policy must be clearly
-    worse than the supervisor (by more than :data:`MIN_RELATIVE_SPAN` of C_base).
-
-    The one rule of the reproduction: the figures, the CSVs' normalised columns, the headline
-    and its thresholds, the random comparison, Table I and every bootstrap resample of them
-    use it, so a quantity the figure refuses to normalise is not reported normalised either.
-    """
-    span = c_base - c_sup
-    return bool(np.isfinite(span) and span > MIN_RELATIVE_SPAN * max(abs(c_base), 1e-12))
 
 
 def with_performance(frame: pd.DataFrame) -> pd.DataFrame:

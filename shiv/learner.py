@@ -11,9 +11,7 @@ simulated domain, the scripted supervisor, the bookkeeping and the checkpoint.
 from __future__ import annotations
 
 import hashlib
-import inspect
 import logging
-import pickle
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -25,7 +23,17 @@ import numpy as np
 from sklearn.base import is_classifier, is_regressor
 from tqdm.auto import tqdm
 
-from shiv.atomic import write_atomic
+from shiv.checkpoint import (
+    NO_ATTRIBUTES,
+    Mark,
+    Progress,
+    attributes_of,
+    digest,
+    identity,
+    interrupts_deferred,
+    load_checkpoint,
+    save_checkpoint,
+)
 from shiv.domains.base import ShivEnv
 from shiv.evaluation import audit, evaluate, evaluation_measures
 from shiv.params import InvalidParameterError, check_int, check_real
@@ -40,8 +48,6 @@ log = logging.getLogger(__name__)
 
 #: What the learner calls on a domain beyond Gymnasium's ``reset`` and ``step``.
 ENV_METHODS = ("get_state", "set_state", "expert_action", "episode_cost")
-#: Bumped when the checkpoint's contents change meaning (an older file is refused).
-CHECKPOINT_VERSION = 1
 
 
 @dataclass
@@ -98,63 +104,6 @@ class _Stopwatch:
             yield
         finally:
             self.seconds[phase] += time.perf_counter() - start
-
-
-@dataclass
-class _Progress:
-    """Everything :meth:`OnlineLearner.learn` needs to continue: D and the fitted selector
-    (in ``rounds``), the finished results and the supervisor's query count."""
-
-    fingerprint: str
-    rounds: LearningRounds
-    results: list[IterationResult]
-    queries: int
-    finished: bool = False
-    version: int = CHECKPOINT_VERSION
-
-
-def _constructor_params(obj: Any) -> dict[str, Any] | None:
-    """``get_params(deep=False)``, or the constructor's arguments as stored under their own
-    names (the scikit-learn convention); None for an object that is neither."""
-    if isinstance(obj, type) or obj is None or isinstance(obj, str | int | float | bool):
-        return None
-    if callable(getattr(obj, "get_params", None)):
-        return obj.get_params(deep=False)
-    try:
-        names = [
-            name
-            for name, p in inspect.signature(type(obj)).parameters.items()
-            if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
-        ]
-    except (TypeError, ValueError):
-        return None
-    if names and all(hasattr(obj, name) for name in names):
-        return {name: getattr(obj, name) for name in names}
-    return None
-
-
-def _identity(obj: Any) -> str:
-    """A process-independent description of an estimator, selector or parameter value:
-    estimators by their class and parameters (recursively), arrays by a digest, other
-    objects (e.g. a shared cache) by their class, never by their address."""
-    params = _constructor_params(obj)
-    if params is not None:
-        inner = ", ".join(f"{key}={_identity(params[key])}" for key in sorted(params))
-        return f"{type(obj).__qualname__}({inner})"
-    if isinstance(obj, np.ndarray):
-        return _digest(obj)
-    if isinstance(obj, list | tuple):
-        return "[" + ", ".join(_identity(item) for item in obj) + "]"
-    if isinstance(obj, dict):
-        return "{" + ", ".join(f"{k!r}: {_identity(obj[k])}" for k in sorted(obj, key=repr)) + "}"
-    if obj is None or isinstance(obj, str | bool | int | float | np.generic):
-        return repr(obj)
-    return type(obj).__qualname__
-
-
-def _digest(array: np.ndarray) -> str:
-    array = np.ascontiguousarray(array)
-    return hashlib.sha256(f"{array.dtype}{array.shape}".encode() + array.tobytes()).hexdigest()
 
 
 class OnlineLearner:
@@ -272,6 +221,11 @@ class OnlineLearner:
         self.reference_cost = reference_cost
         self.shared = shared
 
+    #: True once an interrupt came inside a fit where it could not be held until its end.
+    _unsafe_to_checkpoint = False
+    #: The selector's attributes before the fit of the iteration under way (None between).
+    _selector_before_fit: dict[str, Any] | None = None
+
     def learn(
         self,
         X0: np.ndarray,
@@ -300,11 +254,12 @@ class OnlineLearner:
         """
         check_real(checkpoint_every_s, "checkpoint_every_s", low=0.0, closed="left")
         self._check_settings()
+        self._unsafe_to_checkpoint, self._selector_before_fit = False, None
         supervisor = self.supervisor if self.supervisor is not None else Supervisor(self.env)
         fingerprint = self._fingerprint(X0, U0)
-        progress = _load_checkpoint(checkpoint, fingerprint) if checkpoint is not None else None
+        progress = load_checkpoint(checkpoint, fingerprint) if checkpoint is not None else None
         if progress is None:
-            progress = _Progress(fingerprint, self._new_rounds(X0, U0), [], supervisor.queries)
+            progress = Progress(fingerprint, self._new_rounds(X0, U0), [], supervisor.queries)
         else:
             supervisor.queries = progress.queries
             log.info(
@@ -321,26 +276,75 @@ class OnlineLearner:
             leave=False,
         )
         saved_at = time.perf_counter()
-        while not progress.finished:
-            k = len(progress.results)
-            result, progress.finished = self._iteration(k, progress.rounds, supervisor)
-            progress.results.append(result)
-            if not self.keep_trajectories and k > 0:
-                progress.results[-2].trajectory = None
-            progress.queries = supervisor.queries
-            due = time.perf_counter() - saved_at >= checkpoint_every_s
-            if checkpoint is not None and due:
-                _save_checkpoint(checkpoint, progress)
-                saved_at = time.perf_counter()
-            if on_iteration is not None:
-                on_iteration(result)
-            bar.set_postfix(cost=f"{result.cost:.3g}", labeled=result.states_labeled)
-            bar.update()
+        saved = len(progress.results)  # the iterations the checkpoint on disk holds
+        reported = Mark(len(progress.results), len(progress.rounds.X), supervisor.queries)
+        try:
+            while not progress.finished:
+                k = len(progress.results)
+                result, finished = self._iteration(k, progress.rounds, supervisor)
+                with interrupts_deferred(self):
+                    progress.results.append(result)
+                    progress.finished = finished
+                    if not self.keep_trajectories and k > 0:
+                        progress.results[-2].trajectory = None
+                    progress.queries = supervisor.queries
+                due = time.perf_counter() - saved_at >= checkpoint_every_s
+                if checkpoint is not None and due:
+                    save_checkpoint(checkpoint, progress)
+                    saved, saved_at = len(progress.results), time.perf_counter()
+                if on_iteration is not None:
+                    on_iteration(result)
+                with interrupts_deferred(self):
+                    reported = Mark(len(progress.results), len(progress.rounds.X), progress.queries)
+                    self._selector_before_fit = None
+                bar.set_postfix(cost=f"{result.cost:.3g}", labeled=result.states_labeled)
+                bar.update()
+        except KeyboardInterrupt:
+            bar.close()
+            if checkpoint is not None and reported.results > saved:
+                self._checkpoint_interrupted(checkpoint, progress, reported)
+            raise
         bar.close()
         self.policy_ = progress.rounds.policy_
         self.X_ = progress.rounds.X
         self.U_ = progress.rounds.U
         return list(progress.results)
+
+    def _checkpoint_interrupted(self, path: str | Path, progress: Progress, mark: Mark) -> None:
+        """Ctrl-C: write the checkpoint of the iterations finished and reported, so that the
+        same call continues after them whatever the interval.
+
+        The iteration under way is dropped: D goes back to its size after the last reported
+        iteration (rows are only ever appended to it) and the supervisor's count with it;
+        the selector gets back the attributes it had before this iteration's fit (a fit
+        counts, e.g. :class:`~shiv.selectors.RandomQuery`'s iteration; the shared kernel
+        engine it refers to may hold this iteration's D, which the next fit of the same D
+        reuses as it is); the policy is refitted first thing anyway. A fit is never left
+        half-done (an interrupt during one waits for its end). If the interrupt came where
+        it could not wait (a SIGINT handler other than Python's own), or the selector keeps
+        no attributes to restore, nothing is written: the last checkpoint stands.
+        """
+        if self._unsafe_to_checkpoint or self._selector_before_fit is NO_ATTRIBUTES:
+            log.warning(
+                "%s: interrupted where the state could not be kept whole; the checkpoint on "
+                "disk (if any) stands",
+                self.description,
+            )
+            return
+        del progress.results[mark.results :]
+        progress.rounds.rewind(mark.rows)
+        if self._selector_before_fit is not None:  # the selector as the last iteration left it
+            vars(progress.rounds.selector).clear()
+            vars(progress.rounds.selector).update(self._selector_before_fit)
+        progress.queries = mark.queries
+        progress.finished = False
+        save_checkpoint(path, progress)
+        log.info(
+            "%s: interrupted; %d finished iterations checkpointed to %s",
+            self.description,
+            mark.results,
+            path,
+        )
 
     def _new_rounds(self, X0: np.ndarray, U0: np.ndarray) -> LearningRounds:
         return LearningRounds(
@@ -358,7 +362,7 @@ class OnlineLearner:
         """Iteration k: Step 1, the roll-out, and Step 2 unless learning ends here."""
         start = time.perf_counter()
         clock = _Stopwatch()
-        with clock("policy_fit"):
+        with clock("policy_fit"), interrupts_deferred(self):
             policy = rounds.fit_policy()
         with clock("rollout"):
             trajectory = self._once(
@@ -439,9 +443,10 @@ class OnlineLearner:
         """Step 2: fit the selector, label the states it flags and aggregate them into D;
         returns the roll-out steps asked."""
         trajectory = result.trajectory
-        with clock("selector_fit"):
+        with clock("selector_fit"), interrupts_deferred(self):
+            self._selector_before_fit = attributes_of(rounds.selector)
             rounds.fit_selector()
-        with clock("selector_score"):
+        with clock("selector_score"), interrupts_deferred(self):
             picked = rounds.flag(
                 trajectory.features, self.budget, derive_seed(self.seed, "budget", result.iteration)
             )
@@ -495,11 +500,11 @@ class OnlineLearner:
             bool(self.audit),
             self.eval_episodes,
             self.eval_horizon,
-            _identity(self.estimator),
-            _identity(self.selector),
+            identity(self.estimator),
+            identity(self.selector),
             type(self.env).__qualname__,
         )
-        text = repr(settings) + _digest(np.asarray(X0)) + _digest(np.asarray(U0))
+        text = repr(settings) + digest(np.asarray(X0)) + digest(np.asarray(U0))
         return hashlib.sha256(text.encode()).hexdigest()
 
     def _check_settings(self) -> None:
@@ -578,39 +583,3 @@ def check_policy_fits_controls(estimator: Any, env: Any) -> None:
             f"estimator {name} is a classifier but {domain} has continuous controls "
             "(control_type='continuous'): use a regressor (e.g. sklearn.kernel_ridge.KernelRidge)"
         )
-
-
-def _save_checkpoint(path: str | Path, progress: _Progress) -> None:
-    """Write the checkpoint atomically but without ``fsync``: at paper scale a driving
-    checkpoint holds D's features (hundreds of MB), and flushing each to the disk took a
-    tenth of a run. A crash of the machine may then leave it truncated, and
-    :func:`_load_checkpoint` starts the run afresh from such a file."""
-    write_atomic(
-        Path(path),
-        lambda handle: pickle.dump(progress, handle, protocol=pickle.HIGHEST_PROTOCOL),
-        binary=True,
-        durable=False,
-    )
-
-
-def _load_checkpoint(path: str | Path, fingerprint: str) -> _Progress | None:
-    """The progress saved at ``path``; None if there is no file, or only a truncated one (a
-    crash of the machine while it was written: the run starts afresh, with a warning); an
-    error if it is another run's."""
-    path = Path(path)
-    if not path.is_file():
-        return None
-    try:
-        with path.open("rb") as handle:
-            progress = pickle.load(handle)
-    except (EOFError, pickle.UnpicklingError) as err:
-        log.warning("checkpoint %s is unreadable (%s); starting the run afresh", path, err)
-        return None
-    if not isinstance(progress, _Progress) or progress.version != CHECKPOINT_VERSION:
-        raise ValueError(f"checkpoint {path} is not a learner checkpoint of this version")
-    if progress.fingerprint != fingerprint:
-        raise ValueError(
-            f"checkpoint {path} was written by another run (other learner settings or D0): "
-            "remove it or pass another path"
-        )
-    return progress

@@ -17,13 +17,15 @@ scikit-learn estimator work.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from shiv.params import check_real
 from shiv.policies import fit_policy
-from shiv.selectors.base import Selector
+
+if TYPE_CHECKING:
+    from shiv.selectors.base import Selector
 
 #: Storage precisions of D. float64 (the default) holds every state as the learner receives
 #: it; float32 halves D (0.81 GB instead of 1.6 GB at 10^5 x 2,025) and is exact for
@@ -85,6 +87,13 @@ class RowBuffer:
         self._n = rows.shape[0]
         self._data = np.empty((max(int(state["capacity"]), self._n), *rows.shape[1:]), rows.dtype)
         self._data[: self._n] = rows
+        self._view = None
+
+    def truncate(self, n: int) -> None:
+        """Keep the first ``n`` rows (an interrupted round's appends undone)."""
+        if not 0 <= n <= self._n:
+            raise ValueError(f"truncate: {n} rows of a buffer holding {self._n}")
+        self._n = int(n)
         self._view = None
 
     def append(self, rows: np.ndarray) -> None:
@@ -192,6 +201,7 @@ class LearningRounds:
             )
         self._X = RowBuffer(X0, np.dtype(str(dtype)), capacity)
         self._U = RowBuffer(U0, None, capacity)
+        self._n0 = len(X0)
 
     @property
     def X(self) -> np.ndarray:
@@ -205,7 +215,8 @@ class LearningRounds:
 
     def fit_policy(self) -> Any:
         """Step 1 (Eq. 6): fit a fresh clone of the estimator on the current D."""
-        self.policy_ = fit_policy(self.estimator, self.X, self.U)
+        name = "D0" if len(self.X) == getattr(self, "_n0", -1) else "D"
+        self.policy_ = fit_policy(self.estimator, self.X, self.U, name=name)
         return self.policy_
 
     def select(
@@ -258,6 +269,12 @@ class LearningRounds:
         self.reasons_ = {k: m & chosen for k, m in reasons.items()}
         self.reasons_[BUDGET_REASON] = chosen & ~flagged
         return picked
+
+    def rewind(self, n: int) -> None:
+        """Undo aggregations: D keeps its first ``n`` states (the learner's checkpoint on
+        Ctrl-C drops the round that was under way)."""
+        self._X.truncate(n)
+        self._U.truncate(n)
 
     def aggregate(self, states: np.ndarray, controls: Any) -> None:
         """Add the labelled ``states`` (m, d) and the supervisor's ``controls`` to D.

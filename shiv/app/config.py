@@ -32,9 +32,7 @@ from omegaconf import MISSING, SI, OmegaConf
 
 from shiv.app.bookkeeping import BOOKKEEPING
 from shiv.app.query_selection import QuerySelectionConfig
-from shiv.kernels import KernelEngine
-from shiv.learner import OnlineLearner
-from shiv.selectors import SHIV
+from shiv.app.signatures import SHIV, KernelEngine, OnlineLearner, class_stub
 
 #: Keys of every method config that only the application reads, never passed to the
 #: selector's constructor: ``name`` (the option), ``match_dir`` (a sweep directory whose runs'
@@ -139,12 +137,24 @@ def read_yaml_mapping(path: Any) -> dict | None:
 ENV_RUN_SUPPLIED = ("trial_seed",)
 
 
+def constructor_keys(target: str) -> set[str] | None:
+    """The keyword parameters of the class ``target`` names (None: unknown or **kwargs)."""
+    try:
+        signature = inspect.signature(get_class(target).__init__)
+    except (ImportError, ValueError, TypeError, AttributeError):
+        return None
+    params = signature.parameters.values()
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        return None
+    return {p.name for p in params if p.name != "self"}
+
+
 def env_schema(target: str) -> type:
     """The schema of ``domain.env`` for the environment class ``target`` names: its
     ``_target_`` and every constructor parameter but :data:`ENV_RUN_SUPPLIED`, with the
     constructor's defaults, so a domain's YAML holds only the values that differ from them
     and a mistyped key fails when the config is composed."""
-    cls = get_class(target)
+    cls = class_stub(target)
     try:
         hints = typing.get_type_hints(cls.__init__)
     except (NameError, TypeError):
@@ -252,7 +262,7 @@ def method_schema(name: str, target: str) -> type:
     application reads, :data:`METHOD_ONLY_KEYS`. A mistyped key or a value of the wrong type
     fails when the config is composed; ranges are the class's ``check_params()``.
     """
-    cls = get_class(target)
+    cls = class_stub(target)
     try:
         hints = typing.get_type_hints(cls.__init__)
     except (NameError, TypeError):
@@ -262,7 +272,7 @@ def method_schema(name: str, target: str) -> type:
         ("name", str, field(default=name)),
     ]
     for key, parameter in inspect.signature(cls.__init__).parameters.items():
-        if key == "self" or key in RUN_SUPPLIED or parameter.kind in _VARIADIC:
+        if key in ("self", *RUN_SUPPLIED, *METHOD_ONLY_KEYS) or parameter.kind in _VARIADIC:
             continue
         fields.append(_method_field(key, parameter, hints.get(key, Any)))
     fields += [

@@ -11,7 +11,6 @@ selector, a policy that fits the domain's controls) is checked here. Every refus
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import math
 from collections.abc import Callable
 from typing import Any
@@ -30,13 +29,14 @@ from shiv.app.config import (
     ConfigError,
     DomainConfig,
     KernelConfig,
+    constructor_keys,
     human_domains,
     packaged_policies,
 )
-from shiv.kernels import KernelEngine
+from shiv.app.methods import fitting_methods_text
+from shiv.app.signatures import SHIV, KernelEngine
 from shiv.params import InvalidParameterError, is_finite_number
 from shiv.rounds import STORAGE_DTYPES
-from shiv.selectors import SHIV
 
 
 def _require(ok: bool, key: str, value: Any, allowed: str) -> None:
@@ -62,18 +62,6 @@ def _check_known_keys(node: Any, allowed: set[str], prefix: str) -> None:
             node[key],
             f"not a key of {prefix.rstrip('.')}; its keys are {sorted(allowed)}",
         )
-
-
-def constructor_keys(target: str) -> set[str] | None:
-    """The keyword parameters of the class ``target`` names (None: unknown or **kwargs)."""
-    try:
-        signature = inspect.signature(get_class(target).__init__)
-    except (ImportError, ValueError, TypeError, AttributeError):
-        return None
-    params = signature.parameters.values()
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
-        return None
-    return {p.name for p in params if p.name != "self"}
 
 
 def _check_finite(node: Any, prefix: str) -> None:
@@ -288,7 +276,7 @@ def validate(cfg: DictConfig) -> None:
             "method",
             "confidence",
             f"the confidence selector needs a classifier policy, but policy={cfg.policy.name} "
-            "is a regressor (choose method=dagger, shiv, novelty, mmd or qbc)",
+            f"is a regressor (choose {fitting_methods_text(cfg.policy.kind, METHOD_SCHEMAS)})",
         )
     for group in ("domain", "policy", "method", "scale"):
         OmegaConf.to_container(cfg[group], resolve=True, throw_on_missing=True)

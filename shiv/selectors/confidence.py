@@ -32,6 +32,7 @@ class Confidence(QuerySelector):
 
     flag_reasons = ("low_margin",)
     flag_labels = ("low margin",)
+    policy_kinds = ("classifier",)  # a decision boundary: no regressor has one
 
     def fit(self, X: np.ndarray, U: np.ndarray, policy: BaseEstimator) -> Confidence:
         """Compute the threshold from the misclassified training states."""
@@ -39,8 +40,9 @@ class Confidence(QuerySelector):
         if not is_classifier(policy):
             raise TypeError(
                 f"Confidence needs a classifier policy (distance to a decision boundary); got "
-                f"{type(policy).__name__}, a regressor (continuous controls): use SHIV, "
-                "NoveltyOCSVM, MMD or QueryByCommittee"
+                f"{type(policy).__name__}, a regressor (continuous controls): use any other "
+                "selector (SHIV, NoveltyOCSVM, MMD, QueryByCommittee, EnsembleVariance, "
+                "SafetyClassifier, NearestNeighbourDistance, RandomQuery or AskAlways)"
             )
         classes = getattr(policy, "classes_", None)
         self.policy_ = policy

@@ -127,8 +127,8 @@ def test_checkpoints_are_written_at_most_once_per_interval(every_s, saves, tmp_p
     import shiv.learner
 
     written = []
-    save = shiv.learner._save_checkpoint
-    monkeypatch.setattr(shiv.learner, "_save_checkpoint", lambda *a: written.append(save(*a)))
+    save = shiv.learner.save_checkpoint
+    monkeypatch.setattr(shiv.learner, "save_checkpoint", lambda *a: written.append(save(*a)))
     full, _, _ = learn(needle_random)
     checkpoint = tmp_path / "learner.pkl"
     history, _, _ = learn(needle_random, checkpoint, every_s=every_s)
@@ -192,3 +192,99 @@ def test_the_checkpoints_identity_is_the_settings_not_the_objects_addresses():
 
     assert fingerprint() == fingerprint()  # fresh caches and engines: the same run
     assert fingerprint(0.5) != fingerprint()  # an engine setting is part of it
+
+
+@pytest.fixture
+def python_sigint():
+    """Python's own Ctrl-C handler in this process (a worker or a background shell may have
+    SIGINT ignored), restored afterwards."""
+    import signal
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def _sigint_on_call(owner, name, call, monkeypatch, after=False):
+    """Make ``owner.name`` send this process a real SIGINT on its ``call``-th call (before
+    doing its work, or after it with ``after``)."""
+    import signal
+
+    real = getattr(owner, name)
+    calls, completed = [], []
+
+    def wrapped(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == call and not after:
+            signal.raise_signal(signal.SIGINT)
+        value = real(*args, **kwargs)
+        completed.append(len(calls))
+        if len(calls) == call and after:
+            signal.raise_signal(signal.SIGINT)
+        return value
+
+    monkeypatch.setattr(owner, name, wrapped)
+    return completed
+
+
+@pytest.mark.parametrize(
+    ("make", "where"),
+    [
+        (needle_shiv, "rollout"),
+        (needle_shiv, "policy_fit"),
+        (needle_shiv, "selector_fit"),
+        (needle_shiv, "labelling"),
+        (needle_shiv, "after_aggregation"),
+        (needle_random, "labelling"),  # a selector whose fit counts the iterations
+        (needle_random, "selector_fit"),
+    ],
+)
+def test_ctrl_c_inside_an_iteration_checkpoints_the_finished_ones_whatever_the_interval(
+    make, where, tmp_path, monkeypatch, python_sigint, caplog
+):
+    """Issue 38: with an interval longer than the run no checkpoint is due, yet Ctrl-C in
+    iteration 2 writes one of iterations 0 and 1 (the iteration under way dropped, D rewound
+    to its size after iteration 1); the same call resumes at iteration 2 and ends with an
+    uninterrupted run's results."""
+    import logging
+
+    import shiv.learner
+    from shiv.rounds import LearningRounds
+
+    caplog.set_level(logging.INFO, logger="shiv.learner")
+    full, full_learner, _ = learn(make)
+    with monkeypatch.context() as patch:
+        if where == "rollout":
+            completed = _sigint_on_call(shiv.learner, "rollout", 3, patch)
+        elif where == "policy_fit":
+            completed = _sigint_on_call(shiv.rounds, "fit_policy", 3, patch)
+        elif where == "selector_fit":
+            completed = _sigint_on_call(type(make()[2]), "fit", 3, patch)
+        elif where == "labelling":
+            completed = _sigint_on_call(shiv.learner.Supervisor, "label", 3, patch)
+        else:
+            completed = _sigint_on_call(LearningRounds, "aggregate", 3, patch, after=True)
+        checkpoint = tmp_path / "learner.pkl"
+        with pytest.raises(KeyboardInterrupt):
+            learn(make, checkpoint, every_s=1e9)
+    # A fit is never left half-done: the Ctrl-C waited for its end; anything else stops at once.
+    assert (3 in completed) == (where in ("policy_fit", "selector_fit", "after_aggregation"))
+    assert checkpoint.exists()
+    assert "2 finished iterations checkpointed" in caplog.text
+    seen: list[int] = []
+    resumed, learner, _ = learn(make, checkpoint, seen=seen, every_s=1e9)
+    assert seen == list(range(2, len(full)))
+    np.testing.assert_equal(values(resumed), values(full))
+    np.testing.assert_array_equal(learner.X_, full_learner.X_)
+
+
+def test_ctrl_c_before_any_iteration_finished_writes_no_checkpoint(
+    tmp_path, monkeypatch, python_sigint
+):
+    import shiv.learner
+
+    _sigint_on_call(shiv.learner, "rollout", 1, monkeypatch)
+    checkpoint = tmp_path / "learner.pkl"
+    with pytest.raises(KeyboardInterrupt):
+        learn(needle_shiv, checkpoint, every_s=1e9)
+    assert not checkpoint.exists()
