@@ -39,6 +39,9 @@ LAYERS = (
     "experiments commands",
 )
 ROOMS = ("artifacts", "report", "pipeline")
+#: Packages of the optional extras (the labelling window's pygame-ce): a library module that
+#: needs one is skipped where it is not installed.
+OPTIONAL = ("pygame",)
 
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -253,7 +256,11 @@ def test_the_library_loads_nothing_of_the_application(house):
     code = (
         "import importlib, sys\n"
         f"for name in {library!r}:\n"
-        "    importlib.import_module(name)\n"
+        "    try:\n"
+        "        importlib.import_module(name)\n"
+        "    except ModuleNotFoundError as err:\n"
+        f"        if err.name not in {OPTIONAL!r}:\n"
+        "            raise\n"
         "rooms = (['app'], ['experiments'])\n"
         "loaded = sorted(m for m in sys.modules if m.split('.')[1:2] in rooms)\n"
         "print(','.join(loaded))\n"
