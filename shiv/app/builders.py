@@ -10,15 +10,17 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from shiv.app.config import METHOD_ONLY_KEYS, ConfigError, constructor_keys
-from shiv.domains.base import ShivEnv
 from shiv.seeding import derive_seed
-from shiv.supervisor import Supervisor
+
+if TYPE_CHECKING:  # the domains and the supervisor load Gymnasium and scikit-learn, which
+    # checking a config (shiv.app.validation uses the keyword helpers below) does not need
+    from shiv.domains.base import ShivEnv
 
 log = logging.getLogger(__name__)
 
@@ -139,6 +141,8 @@ def build_oracles(
     human_supervisor = settings.get("name", "scripted") == "human"
     human_demonstrator = cfg.get("demonstrator", "scripted") == "human"
     if not (human_supervisor or human_demonstrator):
+        from shiv.supervisor import Supervisor
+
         return Supervisor(env), None
     from shiv.human import availability_problem
 
@@ -155,4 +159,8 @@ def build_oracles(
         config_hash=config_hash,
         person=person,
     )
-    return supervisor or Supervisor(env), demonstrator
+    if supervisor is None:
+        from shiv.supervisor import Supervisor
+
+        supervisor = Supervisor(env)
+    return supervisor, demonstrator
