@@ -17,7 +17,7 @@ import numpy as np
 from sklearn.base import is_classifier
 
 from shiv.policies.losses import as_class_labels, as_control_matrix, l2_errors
-from shiv.rollout import Trajectory, policy_controller, rollout
+from shiv.rollout import Trajectory, is_policy_controller, policy_controller, run_episodes
 from shiv.seeding import derive_seed
 from shiv.selectors.shiv_selector import allowable_loss
 from shiv.supervisor import Supervisor
@@ -54,15 +54,24 @@ def evaluate(env: Any, controller: Any, episodes: int, horizon: int, seed: int) 
     episodes)[i]``: the same start states for every iteration and method of run ``seed``
     (so curves are paired across iterations), drawn by the env's ``reset`` (driving: other
     start poses on the same track; grasping: other target draws in the same clutter;
-    needle: other start poses around the trial's).
+    needle: other start poses around the trial's). Only the costs and measures are kept
+    (:func:`shiv.rollout.run_episodes`: no snapshots); with a policy or its
+    :func:`~shiv.rollout.policy_controller` (a function of the observation alone) an env
+    that offers :meth:`~shiv.domains.base.ShivEnv.lockstep_episodes` runs them side by
+    side, with the same costs.
     """
     act: Callable[[np.ndarray], Any] = (
         policy_controller(controller) if hasattr(controller, "predict") else controller
     )
-    costs, extras = [], []
-    for episode_seed in evaluation_seeds(seed, episodes):
-        costs.append(rollout(env, act, horizon, episode_seed, EVALUATION_OPTIONS).cost)
-        extras.append(dict(getattr(env, "episode_measures", dict)()))
+    seeds = evaluation_seeds(seed, episodes)
+    outcomes = None
+    lockstep = getattr(env, "lockstep_episodes", None)
+    if callable(lockstep) and is_policy_controller(act):
+        outcomes = lockstep(act, horizon, seeds, EVALUATION_OPTIONS)
+    if outcomes is None:
+        outcomes = run_episodes(env, act, horizon, seeds, EVALUATION_OPTIONS)
+    costs = [cost for cost, _ in outcomes]
+    extras = [measures for _, measures in outcomes]
     costs_array = np.asarray(costs, dtype=np.float64)
     se = (
         float(np.std(costs_array, ddof=1) / np.sqrt(costs_array.size))

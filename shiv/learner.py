@@ -361,12 +361,14 @@ class OnlineLearner:
         with clock("policy_fit"):
             policy = rounds.fit_policy()
         with clock("rollout"):
+            # One controller per fitted policy: the roll-out's and the evaluation episodes'.
+            controller = policy_controller(policy)
             trajectory = self._once(
                 k,
                 "iteration0_rollout",
                 lambda: rollout(
                     self.env,
-                    policy_controller(policy),
+                    controller,
                     self.horizon,
                     derive_seed(self.seed, "rollout", k),
                 ),
@@ -379,7 +381,7 @@ class OnlineLearner:
                     "iteration0_eval",
                     lambda: evaluate(
                         self.env,
-                        policy,
+                        controller,
                         self.eval_episodes,
                         self.eval_horizon or self.horizon,
                         self.seed,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -61,6 +61,32 @@ def rollout(
     return Trajectory(np.stack(features), snapshots, controls, cost, env.get_state())
 
 
+def run_episodes(
+    env: ShivEnv,
+    act: Callable[[np.ndarray], Any],
+    horizon: int,
+    seeds: Sequence[int],
+    options: dict[str, Any] | None = None,
+) -> list[tuple[float, dict[str, float]]]:
+    """Each episode's cost and ``episode_measures()``, one episode per seed, and nothing else.
+
+    The episodes of :func:`rollout` (the same ``reset``, ``act`` and ``step`` calls in the
+    same order, so the same costs) without what only a learning roll-out reads: no
+    snapshot (``get_state``) and no copy of the features per step. An evaluation episode
+    is read for its cost alone (:func:`shiv.evaluation.evaluate`).
+    """
+    measures = getattr(env, "episode_measures", dict)
+    outcomes = []
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed) if options is None else env.reset(seed=seed, options=options)
+        for _ in range(horizon):
+            obs, _, terminated, truncated, _ = env.step(act(obs))
+            if terminated or truncated:
+                break
+        outcomes.append((float(env.episode_cost()), dict(measures())))
+    return outcomes
+
+
 #: Linear classifiers whose ``predict`` is scikit-learn's linear one (``LinearClassifierMixin``:
 #: ``classes_`` at the arg-max of ``X @ coef_.T + intercept_``, or at ``score > 0`` with two
 #: classes), which :func:`policy_controller` computes itself for one state.
@@ -75,17 +101,33 @@ def policy_controller(policy: Any) -> Callable[[np.ndarray], Any]:
     scikit-learn's arithmetic itself: the same operations in the same order on the same
     arrays, so the same control, without the input validation that costs many times the
     arithmetic for a single state (a needle run spent 60 % of its time in ``predict``).
-    Any other estimator is called through ``predict``.
+    Any other estimator is called through ``predict``. Build it once per fitted policy: for
+    ``KernelRidge`` building it costs twelve ``predict`` calls (the check below). The
+    controller is a function of the observation alone (:func:`is_policy_controller`).
     """
     if type(policy) in LINEAR_CLASSIFIERS and not sparse.issparse(policy.coef_):
-        return _linear_controller(policy.coef_.T, policy.intercept_, policy.classes_)
-    if (act := _rbf_kernel_ridge_controller(policy)) is not None:
-        return act
+        act = _linear_controller(policy.coef_.T, policy.intercept_, policy.classes_)
+    else:
+        act = _rbf_kernel_ridge_controller(policy) or _predict_controller(policy)
+    act.observation_only = True  # type: ignore[attr-defined]
+    return act
+
+
+def _predict_controller(policy: Any) -> Callable[[np.ndarray], Any]:
+    """Any fitted estimator's ``predict`` on one state."""
 
     def act(obs: np.ndarray) -> Any:
         return policy.predict(np.asarray(obs, dtype=np.float64)[None, :])[0]
 
     return act
+
+
+def is_policy_controller(act: Any) -> bool:
+    """Whether ``act`` came from :func:`policy_controller`: a function of the observation
+    alone, which episodes run side by side may call in any order
+    (:meth:`shiv.domains.base.ShivEnv.lockstep_episodes`); an arbitrary callable may read
+    the env (the supervisor's does)."""
+    return getattr(act, "observation_only", False) is True
 
 
 def _linear_controller(

@@ -16,7 +16,7 @@ distribution covering the task (the driving domain: anywhere along the lap).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, ClassVar, Literal
 
@@ -57,6 +57,23 @@ class ShivEnv(gym.Env):
         """Numbers about the episode so far besides its cost (e.g. grasping's success), one
         per name; an evaluation reports each one's mean over its episodes. None by default."""
         return {}
+
+    def lockstep_episodes(
+        self,
+        act: Callable[[np.ndarray], Any],
+        horizon: int,
+        seeds: Sequence[int],
+        options: dict[str, Any] | None = None,
+    ) -> list[tuple[float, dict[str, float]]] | None:
+        """Optional, for speed: the episodes of :func:`shiv.rollout.run_episodes` (each
+        episode's cost and :meth:`episode_measures`, one per seed), run side by side.
+
+        An env whose step can move several episodes at once (the needle: one stacked SE(3)
+        step) returns the outcomes the one-by-one episodes give, value for value; ``act`` is
+        then a function of the observation alone (a policy's controller, never one that
+        reads the env). None (the default): not offered, the episodes run one by one.
+        """
+        return None
 
     def save_rollout_pictures(self, states: Sequence[Any], out_dir: Path) -> list[Path]:
         """Draw PNGs of a roll-out given its snapshots; returns the files written."""
