@@ -22,7 +22,7 @@ Conventions (fixed throughout the domain):
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -206,6 +206,82 @@ class NeedleEnv(ShivEnv):
         terminated = bool(dist > self.workspace_radius)
         truncated = self._t >= self.horizon
         return self._observation(), -dist, terminated, truncated, self._info()
+
+    def lockstep_episodes(
+        self,
+        act: Callable[[np.ndarray], Any],
+        horizon: int,
+        seeds: Sequence[int],
+        options: dict[str, Any] | None = None,
+    ) -> list[tuple[float, dict[str, float]]] | None:
+        """The episodes of :func:`shiv.rollout.run_episodes`, stepped in lockstep: same costs.
+
+        Every episode is reset as on its own (its own generator from its seed, the same
+        draws), then at each step ``act`` gives each live episode's control from its own
+        observation, in turn, and each draws its process noise from its own generator; the
+        poses of all of them are moved at once by :func:`se3.exp_batch` and
+        :func:`se3.project_batch`, which give :func:`se3.exp` and :func:`se3.project`'s
+        bits. An episode stops where :meth:`step` would stop it (terminated far from the
+        goal, truncated at ``self.horizon``) or after ``horizon`` steps. Nothing reads the
+        demonstrator's noise in these episodes, so it is advanced only for the last one,
+        which the env is left in, as after running the episodes one by one. ``act`` must be
+        a function of the observation alone (a policy's controller, not the supervisor,
+        which reads the env); a seed of None returns None (the episodes would share one
+        generator): run them one by one.
+        """
+        if any(seed is None for seed in seeds):
+            return None
+        starts = []
+        for seed in seeds:
+            self.reset(seed=int(seed), options=options)
+            starts.append(
+                (
+                    self._pose,
+                    self.np_random,
+                    self._episode_key,
+                    self._demo_dir_noise,
+                    self._demo_speed_noise,
+                )
+            )
+        k = len(starts)
+        if k == 0:
+            return []
+        poses = np.stack([start[0] for start in starts])
+        generators = [start[1] for start in starts]
+        steps = np.zeros(k, dtype=int)
+        live = np.arange(k)
+        goal = self.goal_pose[:3, 3]
+        t = 0
+        while t < horizon and live.size:
+            twists = np.empty((live.size, 6))
+            for row, i in enumerate(live):
+                action = act(poses[i].ravel().copy())
+                u = np.asarray(action, dtype=float)
+                if u.shape != (6,) or not np.all(np.isfinite(u)):
+                    raise ValueError(
+                        f"action must be a finite se(3) twist of shape (6,), got {action!r}"
+                    )
+                u = np.clip(u, -self.max_control, self.max_control)
+                twists[row] = u + generators[i].normal(0.0, self._noise_std)
+            poses[live] = se3.project_batch(np.matmul(poses[live], se3.exp_batch(twists)))
+            t += 1
+            steps[live] = t
+            far = se3.norms(poses[live, :3, 3] - goal) > self.workspace_radius
+            live = live[~far] if t < self.horizon else live[:0]
+        outcomes = []
+        for i in range(k):
+            self._pose = poses[i].copy()
+            outcomes.append((float(self.episode_cost()), dict(self.episode_measures())))
+        _, generator, key, dir_noise, speed_noise = starts[-1]
+        self.np_random = generator
+        self._episode_key = key
+        self._demo_dir_noise = dir_noise
+        self._demo_speed_noise = speed_noise
+        for step in range(int(steps[-1])):
+            self._t = step
+            self._advance_demo_noise()
+        self._t = int(steps[-1])
+        return outcomes
 
     def _advance_demo_noise(self) -> None:
         """One AR(1) step of the demonstrator's smooth noise (a human's slow wobble).

@@ -122,3 +122,68 @@ def project(p: np.ndarray) -> np.ndarray:
     out[:3, :3] = rot
     out[:3, 3] = p[:3, 3]
     return out
+
+
+# Stacks of twists and poses, for episodes stepped in lockstep (``NeedleEnv.run_episodes``).
+# Each function gives, for every item, the very bits its one-pose counterpart gives: the same
+# operations in the same order, and where a reduction or a product is involved the same
+# routine on the same data layout. numpy's matmul runs a stack item by item with the routine
+# a single item gets (matrix @ matrix: BLAS gemm, matrix @ vector: gemv, row @ column: the
+# dot of ``ndarray.dot``, which ``np.linalg.norm`` of a vector uses), the linalg functions
+# call LAPACK on each item (svd: gesdd, det: getrf), element-wise arithmetic rounds each
+# element alone, and the Rodrigues coefficients come from the scalar function itself.
+# ``tests/test_needle_lockstep.py`` checks the bits on 10,000 twists and poses.
+
+
+def norms(vectors: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(v)`` of each row of ``vectors`` (k, n): sqrt of its own dot."""
+    rows = np.ascontiguousarray(vectors, dtype=float)
+    return np.sqrt(np.matmul(rows[:, None, :], rows[:, :, None])[:, 0, 0])
+
+
+def hat_batch(w: np.ndarray) -> np.ndarray:
+    """:func:`hat` of each row of ``w`` (k, 3): (k, 3, 3)."""
+    out = np.zeros((len(w), 3, 3))
+    out[:, 0, 1] = -w[:, 2]
+    out[:, 0, 2] = w[:, 1]
+    out[:, 1, 0] = w[:, 2]
+    out[:, 1, 2] = -w[:, 0]
+    out[:, 2, 0] = -w[:, 1]
+    out[:, 2, 1] = w[:, 0]
+    return out
+
+
+def exp_batch(xi: np.ndarray) -> np.ndarray:
+    """:func:`exp` of each twist of ``xi`` (k, 6): (k, 4, 4), bit for bit."""
+    xi = np.asarray(xi, dtype=float)
+    if xi.ndim != 2 or xi.shape[1] != 6:
+        raise ValueError(f"xi must be a stack of twists of shape (k, 6), got shape {xi.shape}")
+    w = np.ascontiguousarray(xi[:, 3:])
+    v = np.ascontiguousarray(xi[:, :3])
+    coefficients = np.array([_rodrigues_coefficients(float(t)) for t in norms(w)])
+    coefficients = coefficients.reshape(len(xi), 3)[:, :, None, None]
+    a, b, c = coefficients[:, 0], coefficients[:, 1], coefficients[:, 2]
+    wx = hat_batch(w)
+    wx2 = np.matmul(wx, wx)
+    eye = np.eye(3)
+    out = np.zeros((len(xi), 4, 4))
+    out[:, 3, 3] = 1.0
+    out[:, :3, :3] = eye + a * wx + b * wx2
+    jacobians = eye + b * wx + c * wx2
+    out[:, :3, 3] = np.matmul(jacobians, v[:, :, None])[:, :, 0]
+    return out
+
+
+def project_batch(p: np.ndarray) -> np.ndarray:
+    """:func:`project` of each pose of ``p`` (k, 4, 4): (k, 4, 4), bit for bit."""
+    p = np.asarray(p, dtype=float)
+    u, _, vt = np.linalg.svd(p[:, :3, :3])
+    rot = np.matmul(u, vt)
+    for i in np.flatnonzero(np.linalg.det(rot) < 0.0):
+        u[i, :, -1] = -u[i, :, -1]
+        rot[i] = u[i] @ vt[i]
+    out = np.zeros_like(p)
+    out[:, 3, 3] = 1.0
+    out[:, :3, :3] = rot
+    out[:, :3, 3] = p[:, :3, 3]
+    return out
