@@ -185,10 +185,12 @@ class GraspingEnv(ShivEnv):
         raw = np.concatenate([poses, q, [float(p["closure"])]])
         return (raw / self._obs_scale).astype(np.float64)
 
-    def _info(self) -> dict[str, Any]:
+    def _info(self, grasped: bool | None = None) -> dict[str, Any]:
+        """The step's info; ``grasped``: ``world.is_grasped`` of the current state when the
+        caller has it already."""
         return {
             "knocked_off": self.knocked_off,
-            "grasped": self.world.is_grasped(self._phys),
+            "grasped": self.world.is_grasped(self._phys) if grasped is None else grasped,
             "success": self._held >= self.success_hold,
             "physics_error": self._broken,
         }
@@ -213,8 +215,10 @@ class GraspingEnv(ShivEnv):
         self._broken = False
         return self._obs(), self._info()
 
-    def _cost_now(self) -> float:
-        return float(self.knocked_off + 10 * (not self.world.is_grasped(self._phys)))
+    def _cost_now(self, grasped: bool | None = None) -> float:
+        if grasped is None:
+            grasped = self.world.is_grasped(self._phys)
+        return float(self.knocked_off + 10 * (not grasped))
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Apply u = (vx, vy, close) for one control period."""
@@ -243,8 +247,9 @@ class GraspingEnv(ShivEnv):
             self._broken or self._held >= self.success_hold or bool(self._phys["fallen"][TARGET])
         )
         truncated = (not terminated) and self._steps >= self.max_steps
-        reward = before - self._cost_now()
-        return self._obs(), float(reward), bool(terminated), bool(truncated), self._info()
+        # The new state's grasp, computed once for the reward, the hold count and the info.
+        reward = before - self._cost_now(grasped)
+        return self._obs(), float(reward), bool(terminated), bool(truncated), self._info(grasped)
 
     def episode_cost(self) -> float:
         """Boxes knocked off the table + 10 x (target not grasped now)."""

@@ -11,6 +11,14 @@ dict back after the substeps. Contacts therefore start cold at each step (they a
 warm-started across the substeps within it), and one step is a pure function of the dict:
 a snapshot is a copy of the dict, restoring it is exact, and no hidden solver cache or
 spatial-index history can make a restored roll-out drift from the original.
+
+The space is built and stepped through Chipmunk's C functions directly (pymunk's own cffi
+binding, ``pymunk._chipmunk_cffi``), not through pymunk's ``Space``, ``Body`` and ``Shape``
+objects: the same C calls with the same arguments in the same order, so the same physics
+bit for bit, without the Python layer that set every attribute through two Python calls
+(most of a grasping run's time). :meth:`TableWorld.step_pymunk` is the same step written
+with pymunk's objects, the reference the tests compare with and the fallback for a pymunk
+without that binding.
 """
 
 from __future__ import annotations
@@ -23,6 +31,38 @@ import pymunk
 
 from shiv.domains.grasping.arm import ArmGeometry, joint_points
 from shiv.domains.grasping.layout import TARGET, Table
+
+try:  # pymunk's cffi binding of Chipmunk; the world falls back to pymunk's objects without it
+    from pymunk._chipmunk_cffi import lib as _cp
+except ImportError:  # pragma: no cover - a pymunk that ships no such module
+    _cp = None
+_CP_FUNCTIONS = [
+    "cpSpaceNew",
+    "cpSpaceFree",
+    "cpSpaceSetGravity",
+    "cpSpaceSetDamping",
+    "cpSpaceAddBody",
+    "cpSpaceAddShape",
+    "cpSpaceStep",
+    "cpBodyNew",
+    "cpBodyNewKinematic",
+    "cpBodyFree",
+    "cpMomentForBox",
+    "cpBodySetPosition",
+    "cpBodySetAngle",
+    "cpBodySetVelocity",
+    "cpBodySetAngularVelocity",
+    "cpBodyGetPosition",
+    "cpBodyGetAngle",
+    "cpBodyGetVelocity",
+    "cpBodyGetAngularVelocity",
+    "cpBoxShapeNew",
+    "cpSegmentShapeNew",
+    "cpShapeSetFriction",
+    "cpShapeFree",
+]
+#: Whether :meth:`TableWorld.step` calls Chipmunk directly (else through pymunk's objects).
+DIRECT_CHIPMUNK = _cp is not None and all(hasattr(_cp, name) for name in _CP_FUNCTIONS)
 
 PhysicsState = dict[str, np.ndarray]
 _STATE_KEYS = ("q", "closure", "pos", "angle", "vel", "angvel", "fallen")
@@ -144,7 +184,7 @@ class TableWorld:
                 limit = min(limit, 1.0 - width / self.geom.open_gap)
         return limit
 
-    def _build(self, state: PhysicsState) -> tuple[pymunk.Space, list, list]:
+    def _build_pymunk(self, state: PhysicsState) -> tuple[pymunk.Space, list, list]:
         cfg, geom = self.config, self.geom
         space = pymunk.Space()
         space.gravity = (0.0, 0.0)
@@ -189,10 +229,188 @@ class TableWorld:
         """Advance one control step: joints move linearly to ``q_next``, the jaws close/open.
 
         Returns the new state and whether the physics stayed finite and bounded; on failure
-        the returned state is the input state (never a corrupted one).
+        the returned state is the input state (never a corrupted one). The same step as
+        :meth:`step_pymunk`, bit for bit, through Chipmunk's C functions.
         """
+        if not DIRECT_CHIPMUNK:
+            return self.step_pymunk(state, q_next, close)
+        cfg, geom = self.config, self.geom
+        h = cfg.dt / cfg.substeps
+        q0 = np.asarray(state["q"], dtype=float)
+        dq = np.asarray(q_next, dtype=float) - q0
+        q0_list, dq_list = q0.tolist(), dq.tolist()
+        closure = float(state["closure"])
+        set_position, set_angle = _cp.cpBodySetPosition, _cp.cpBodySetAngle
+        set_velocity, set_spin = _cp.cpBodySetVelocity, _cp.cpBodySetAngularVelocity
+        space = _cp.cpSpaceNew()
+        bodies, shapes = [], []
+        try:
+            _cp.cpSpaceSetGravity(space, (0.0, 0.0))
+            _cp.cpSpaceSetDamping(space, cfg.damping)
+            # The boxes, as _build_pymunk adds them: body, its attributes, its shape.
+            objects: list = []
+            pos, angle = state["pos"].tolist(), state["angle"].tolist()
+            vel, angvel = state["vel"].tolist(), state["angvel"].tolist()
+            for i, (half_x, half_y) in enumerate(self.half_sizes.tolist()):
+                if state["fallen"][i]:
+                    objects.append(None)
+                    continue
+                width, height = 2.0 * half_x, 2.0 * half_y
+                moment = _cp.cpMomentForBox(cfg.object_mass, width, height)
+                body = _cp.cpBodyNew(cfg.object_mass, moment)
+                bodies.append(body)
+                set_position(body, (pos[i][0], pos[i][1]))
+                set_angle(body, angle[i])
+                set_velocity(body, (vel[i][0], vel[i][1]))
+                set_spin(body, angvel[i])
+                shape = _cp.cpBoxShapeNew(body, width, height, 0.0)
+                shapes.append(shape)
+                _cp.cpShapeSetFriction(shape, cfg.friction)
+                _cp.cpSpaceAddBody(space, body)
+                _cp.cpSpaceAddShape(space, shape)
+                objects.append(body)
+            # The arm: three links (the wrist with the palm bar), then the two jaws.
+            arm = []
+            for k in range(5):
+                body = _cp.cpBodyNewKinematic()
+                bodies.append(body)
+                if k < 3:
+                    segments = [((0.0, 0.0), (geom.link_lengths[k], 0.0), geom.link_radius)]
+                    if k == 2:
+                        w, x = geom.palm_half_width, geom.link_lengths[2]
+                        segments.append(((x, -w), (x, w), geom.jaw_radius))
+                else:
+                    segments = [((0.0, 0.0), (geom.jaw_length, 0.0), geom.jaw_radius)]
+                link_shapes = []
+                for a, b, radius in segments:
+                    shape = _cp.cpSegmentShapeNew(body, a, b, radius)
+                    shapes.append(shape)
+                    link_shapes.append(shape)
+                    _cp.cpShapeSetFriction(shape, cfg.friction)
+                _cp.cpSpaceAddBody(space, body)
+                for shape in link_shapes:
+                    _cp.cpSpaceAddShape(space, shape)
+                arm.append(body)
+            poses = self._arm_poses(q0_list, closure)
+            for s in range(1, cfg.substeps + 1):
+                fraction = s / cfg.substeps
+                q_s = [q0_list[j] + dq_list[j] * fraction for j in range(3)]
+                if close:
+                    limit = self._closure_limit_of([self._body_pose(body) for body in objects], q_s)
+                    closure_s = min(closure + cfg.close_rate * h, max(closure, limit))
+                else:
+                    closure_s = max(closure - cfg.close_rate * h, 0.0)
+                closure_s = min(max(closure_s, 0.0), 1.0)
+                new_poses = self._arm_poses(q_s, closure_s)
+                for body, (x0, y0, a0), (x1, y1, a1) in zip(arm, poses, new_poses, strict=True):
+                    set_position(body, (x0, y0))
+                    set_angle(body, a0)
+                    set_velocity(body, ((x1 - x0) / h, (y1 - y0) / h))
+                    set_spin(body, (a1 - a0) / h)
+                _cp.cpSpaceStep(space, h)
+                poses, closure = new_poses, closure_s
+            new = copy_state(state)
+            new["q"] = q0 + dq
+            new["closure"] = np.array(closure)
+            for i, body in enumerate(objects):
+                if body is None:
+                    continue
+                p = _cp.cpBodyGetPosition(body)
+                v = _cp.cpBodyGetVelocity(body)
+                new["pos"][i] = (p.x, p.y)
+                new["angle"][i] = _cp.cpBodyGetAngle(body)
+                new["vel"][i] = (v.x, v.y)
+                new["angvel"][i] = _cp.cpBodyGetAngularVelocity(body)
+        finally:
+            # The space first (destroying it may touch its bodies), then what it held.
+            _cp.cpSpaceFree(space)
+            for shape in shapes:
+                _cp.cpShapeFree(shape)
+            for body in bodies:
+                _cp.cpBodyFree(body)
+        return self._checked(state, new)
+
+    @staticmethod
+    def _body_pose(body) -> tuple[float, float, float] | None:
+        """(x, y, angle) of a box's Chipmunk body, None for a fallen box's place."""
+        if body is None:
+            return None
+        p = _cp.cpBodyGetPosition(body)
+        return p.x, p.y, _cp.cpBodyGetAngle(body)
+
+    def _arm_poses(self, q: list[float], closure: float) -> list[tuple[float, float, float]]:
+        """:meth:`arm_poses` in Python floats, operation for operation (the same values)."""
+        geom = self.geom
+        x, y = geom.base
+        points = []
+        phi = 0.0
+        for length, angle in zip(geom.link_lengths, q, strict=True):
+            phi += angle
+            x += length * math.cos(phi)
+            y += length * math.sin(phi)
+            points.append((x, y))
+        phi1 = q[0]
+        phi2 = phi1 + q[1]
+        phi3 = phi2 + q[2]
+        offset = 0.5 * self.inner_gap(closure) + geom.jaw_radius
+        nx, ny = -math.sin(phi3), math.cos(phi3)
+        px, py = points[2]
+        return [
+            (geom.base[0], geom.base[1], phi1),
+            (points[0][0], points[0][1], phi2),
+            (points[1][0], points[1][1], phi3),
+            (px + offset * nx, py + offset * ny, phi3),
+            (px - offset * nx, py - offset * ny, phi3),
+        ]
+
+    def _closure_limit_of(
+        self, boxes: list[tuple[float, float, float] | None], q: list[float]
+    ) -> float:
+        """:meth:`_closure_limit` from the boxes' (x, y, angle), in Python floats."""
+        geom = self.geom
+        x, y = geom.base
+        phi = 0.0
+        for length, angle in zip(geom.link_lengths, q, strict=True):
+            phi += angle
+            x += length * math.cos(phi)
+            y += length * math.sin(phi)
+        palm_x, palm_y = x, y
+        phi = ((0.0 + q[0]) + q[1]) + q[2]  # float(np.sum(q)): numpy adds from 0.0 left to right
+        hx, hy = math.cos(phi), math.sin(phi)
+        limit = 1.0
+        for i, box in enumerate(boxes):
+            if box is None:
+                continue
+            rx = box[0] - palm_x
+            ry = box[1] - palm_y
+            f = rx * hx + ry * hy
+            lat = -rx * hy + ry * hx
+            if 0.0 < f < geom.jaw_length and abs(lat) < 0.5 * geom.open_gap:
+                width = self.projected_width(i, box[2], phi) - self.config.squeeze
+                limit = min(limit, 1.0 - width / geom.open_gap)
+        return limit
+
+    def _checked(self, state: PhysicsState, new: PhysicsState) -> tuple[PhysicsState, bool]:
+        """The new state with boxes off the table marked fallen, or ``state`` and False when
+        the physics went non-finite or too fast."""
         cfg = self.config
-        space, objects, arm = self._build(state)
+        numbers = np.concatenate([new["pos"].ravel(), new["angle"], new["vel"].ravel()])
+        speeds = np.linalg.norm(new["vel"], axis=1)
+        if not np.all(np.isfinite(numbers)) or np.any(speeds > cfg.max_speed):
+            return state, False
+        off = ~cfg.table.contains(new["pos"]) & ~new["fallen"]
+        new["fallen"] = new["fallen"] | off
+        new["vel"][off] = 0.0
+        new["angvel"][off] = 0.0
+        return new, True
+
+    def step_pymunk(
+        self, state: PhysicsState, q_next: np.ndarray, close: bool
+    ) -> tuple[PhysicsState, bool]:
+        """:meth:`step` through pymunk's ``Space``, ``Body`` and ``Shape`` objects (the
+        reference :meth:`step` is checked against, and its fallback)."""
+        cfg = self.config
+        space, objects, arm = self._build_pymunk(state)
         h = cfg.dt / cfg.substeps
         q0 = np.asarray(state["q"], dtype=float)
         dq = np.asarray(q_next, dtype=float) - q0
