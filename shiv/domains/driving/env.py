@@ -176,7 +176,13 @@ class DrivingEnv(ShivEnv):
         return self.features.multiplicity
 
     def _observe(self) -> np.ndarray:
-        return self.features(self.renderer.frame(self._state))
+        """The HOG vector of the current frame, from the corner of it the HOG reads
+        (:meth:`TrackRenderer.frame_region`, :meth:`HogFeatures.of_region`: the same vector
+        as ``features(renderer.frame(state))``), drawn into a buffer reused every step."""
+        n = self.features.region_size
+        if getattr(self, "_region", None) is None or self._region.shape[0] != n:
+            self._region = np.empty((n, n, 3), np.uint8)
+        return self.features.of_region(self.renderer.frame_region(self._state, self._region))
 
     def _info(self, crashed: bool = False) -> dict[str, Any]:
         st = self._state

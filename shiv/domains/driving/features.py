@@ -130,6 +130,21 @@ class HogFeatures:
             self.multiplicity = np.ones(self.descriptor_dim)
         self.dim = int(self.multiplicity.size)
         self._root_multiplicity = np.sqrt(self.multiplicity).astype(np.float32)
+        # What the HOG reads: its windows cover pixels 0 .. last_window + win_size - 1 of the
+        # 125x125 frame, and the gradient there reads one pixel further; each pyrDown level
+        # reads source pixels 2i - 2 .. 2i + 2 for output pixel i (reflected at the top and
+        # left edges, which a corner shares with the frame).
+        self.read_size = min(FEATURE_SIZE, last_window + int(win_size) + 1)
+        sizes = [self.read_size]
+        for _ in range(levels):
+            sizes.append(2 * sizes[-1] + 1)
+        full = [FEATURE_SIZE * 2**k for k in range(levels + 1)]
+        if self.read_size < FEATURE_SIZE and all(n <= f for n, f in zip(sizes, full, strict=True)):
+            self.region_size = sizes[-1]
+            self._level_sizes = sizes[-2::-1]
+        else:  # the HOG reads (almost) the whole frame: no corner to cut
+            self.region_size, self._level_sizes = self.render_size, None
+        self._buffers: list[np.ndarray] = []
 
     def downsample(self, frame: np.ndarray) -> np.ndarray:
         """The 125x125 RGB frame the policy sees."""
@@ -144,12 +159,41 @@ class HogFeatures:
     def __call__(self, frame: np.ndarray) -> np.ndarray:
         """HOG feature vector (float32) of a ``render_size`` frame: HOG values in [0, 1],
         times sqrt(multiplicity) when compact."""
-        small = np.ascontiguousarray(self.downsample(frame))
+        return self._hog(np.ascontiguousarray(self.downsample(frame)))
+
+    def of_region(self, region: np.ndarray) -> np.ndarray:
+        """The features of the frame whose top-left :attr:`region_size` square is
+        ``region``: the HOG reads no other pixel, so the same vector as ``self(frame)``.
+
+        Each pyrDown level computes only the corner the next one reads (``dstsize``: the
+        same integer arithmetic on the same source pixels), into buffers reused from call
+        to call, and the HOG runs on the :attr:`read_size` corner of the 125x125 frame,
+        which holds all its windows.
+        """
+        if region.shape[:2] != (self.region_size, self.region_size):
+            raise ValueError(
+                f"region must be {self.region_size}x{self.region_size}, got {region.shape[:2]}"
+            )
+        if self._level_sizes is None:
+            return self(region)
+        if not self._buffers:
+            self._buffers = [np.empty((n, n, 3), np.uint8) for n in self._level_sizes]
+        small = region
+        for n, buffer in zip(self._level_sizes, self._buffers, strict=True):
+            small = cv2.pyrDown(small, dst=buffer, dstsize=(n, n))
+        return self._hog(small)
+
+    def _hog(self, small: np.ndarray) -> np.ndarray:
         out = self.hog.compute(small, winStride=self.win_stride).reshape(-1)
         np.clip(out, 0.0, 1.0, out=out)
         if self.compact:
             out *= self._root_multiplicity
         return out
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_buffers"] = []  # scratch space, not state
+        return state
 
     @property
     def upper_bounds(self) -> np.ndarray:

@@ -185,6 +185,41 @@ class TrackRenderer:
             tri = self._car_polygon(centre, state.heading, self.ppu)
             cv2.fillPoly(img, [_fixed(tri)], CAR, cv2.LINE_AA, _SHIFT)
             return img
+        return self._draw(state, (self.size, self.size), None)
+
+    def frame_region(self, state: CarState, out: np.ndarray) -> np.ndarray:
+        """The top-left ``n`` x ``n`` pixels of :meth:`frame` drawn into ``out`` (n, n, 3).
+
+        The same pixels: ``cv2.warpAffine`` computes each destination pixel from its own
+        coordinates, so a smaller destination is the frame's corner, and the car is drawn
+        on it only where it lies inside with a margin (else the whole frame is drawn and
+        its corner copied). ``out`` is reused from frame to frame (the HOG of the driving
+        features reads only such a corner: :attr:`HogFeatures.region_size`).
+        """
+        n = out.shape[0]
+        if out.shape != (n, n, 3) or out.dtype != np.uint8 or not 0 < n <= self.size:
+            raise ValueError(f"out must be an (n, n, 3) uint8 array, n <= {self.size}")
+        if self.view != "track":
+            tri = self._car_triangle(state)
+            if int(tri.max()) < (n - 2) * _SCALE:  # (shift-4 fixed point) the car is inside
+                return self._draw(state, (n, n), out, tri)
+        out[...] = self.frame(state)[:n, :n]
+        return out
+
+    def _car_triangle(self, state: CarState) -> np.ndarray:
+        """The drawn car in the car-centred window (fixed-point pixels)."""
+        if self.view == "car":
+            return self._car_up
+        return _fixed(self._car_polygon(self.car_pixel, state.heading, self.ppu))
+
+    def _draw(
+        self,
+        state: CarState,
+        size: tuple[int, int],
+        out: np.ndarray | None,
+        tri: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The car-centred window of ``size`` pixels from the top-left (into ``out``)."""
         aligned = self.view == "car"
         if aligned:
             linear = self._window_linear(state.heading)
@@ -197,15 +232,14 @@ class TrackRenderer:
         img = cv2.warpAffine(
             self._map,
             inverse,
-            (self.size, self.size),
+            size,
+            dst=out,
             flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
             borderMode=cv2.BORDER_CONSTANT,
             borderValue=GRASS,
         )
-        if aligned:
-            tri = self._car_up
-        else:
-            tri = _fixed(self._car_polygon(self.car_pixel, state.heading, self.ppu))
+        if tri is None:
+            tri = self._car_triangle(state)
         cv2.fillPoly(img, [tri], CAR, cv2.LINE_AA, _SHIFT)
         return img
 
