@@ -78,3 +78,31 @@ def test_a_region_of_the_wrong_size_is_refused():
         env.features.of_region(np.zeros((250, 250, 3), np.uint8))
     with pytest.raises(ValueError, match="uint8"):
         env.renderer.frame_region(env._state, np.zeros((243, 243, 3)))
+
+
+def test_a_pose_met_again_gives_the_same_vector_from_memory(monkeypatch):
+    """The same episodes twice: the second time from memory, the vectors of a driving env
+    without memory; a returned vector is the caller's own, and the memory is bounded."""
+    env, plain = DrivingEnv(trial_seed=5006), DrivingEnv(trial_seed=5006)
+    plain.OBSERVATION_MEMORY_BYTES = 0
+    drawn = []
+    original = type(env.renderer).frame_region
+
+    def counting(self, state, out):
+        drawn.append(self is env.renderer)
+        return original(self, state, out)
+
+    monkeypatch.setattr(type(env.renderer), "frame_region", counting)
+    for _ in range(2):
+        for e in (env, plain):
+            e.reset(seed=5006, options={"evaluation": True})
+        for t in range(150):
+            a, b = env.step(t % 3)[0], plain.step(t % 3)[0]
+            np.testing.assert_array_equal(a.view(np.uint32), b.view(np.uint32))
+            a[:] = -1.0  # the caller's copy: the memory keeps its own
+    assert drawn.count(True) == 151 and drawn.count(False) == 302
+    env.OBSERVATION_MEMORY_BYTES = 10 * env.features.dim * 4
+    env.reset(seed=5007)
+    for t in range(30):
+        env.step(t % 3)
+    assert len(env._memory) == 10

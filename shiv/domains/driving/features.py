@@ -190,11 +190,6 @@ class HogFeatures:
             out *= self._root_multiplicity
         return out
 
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        state["_buffers"] = []  # scratch space, not state
-        return state
-
     @property
     def upper_bounds(self) -> np.ndarray:
         """Largest value of each returned feature (sqrt(multiplicity)), float32."""
