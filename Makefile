@@ -39,6 +39,7 @@ bench:  ## speed benchmarks (print their figures; minutes)
 	$(PYTHON) benchmarks/bench_selectors.py --driving
 	$(PYTHON) benchmarks/bench_driving_iteration.py
 	$(PYTHON) benchmarks/bench_scaling.py
+	$(PYTHON) benchmarks/bench_exact_speedups.py
 
 reproduce-paper:  ## every figure and table into $(OUT) (SCALE=quick: minutes); re-run to resume
 	$(PYTHON) -m shiv.experiments.reproduce --scale $(SCALE) --out $(OUT) --launcher $(LAUNCHER) $(ARGS)

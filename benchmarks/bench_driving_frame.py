@@ -4,8 +4,11 @@ A frame of the roll-out is: the simulator step (``CarSimulator.step``), the bird
 (``TrackRenderer.frame``: one ``cv2.warpAffine`` of the road map, the car drawn with
 ``cv2.fillPoly`` and the Python around them), ``cv2.pyrDown`` to 125x125, OpenCV's HOG
 and the clip/scale of its vector, and what ``DrivingEnv.step`` adds in Python (action
-check, info dict); "rest of env.step" is the whole step less its timed parts (the call
-overhead, and caches that are colder in a real step than in a part timed alone). Each
+check, info dict); "observation (corner)" is what a step computes since issue 36 (render,
+pyrDown and HOG of the 243x243 corner the HOG reads, into reused buffers; the env's memory of
+poses met again is off here, as every round replays the same poses); "rest of env.step" is
+the whole step less its timed parts (the call overhead, and caches that are colder in a
+real step than in a part timed alone). Each
 part is timed on the same pre-recorded states and frames of a random-action episode, and
 the renderer is timed against the plain reference renderer kept below (the frame as first
 written, with 2-vectors) side by side in one process, with their ratio; the two are
@@ -80,6 +83,7 @@ def main() -> None:
     args = parser.parse_args()
     n = args.frames
     env = DrivingEnv(trial_seed=args.trial_seed, view=args.view)
+    env.OBSERVATION_MEMORY_BYTES = 0  # every round replays the same poses: draw each frame
     env.reset(seed=args.trial_seed)
     actions = np.random.default_rng(args.trial_seed).integers(3, size=n)
     start = env.get_state()
@@ -141,6 +145,7 @@ def main() -> None:
         "HOG": lambda i: hog.hog.compute(smalls[i], winStride=hog.win_stride),
         "clip and scale": clip_scale,
         "features (all three)": lambda i: hog(frames[i]),
+        "observation (corner)": lambda i: (setattr(env, "_state", states[i]), env._observe()),
         "action check and info": lambda i: (
             env.action_space.contains(int(actions[i])),
             env._info(False),
@@ -154,8 +159,7 @@ def main() -> None:
             best[name] = (min(best[name][0], cpu), min(best[name][1], wall))
     step_cpu, step_wall = best["env.step (whole frame)"]
     accounted = [
-        best[k]
-        for k in ("simulator step", "render", "features (all three)", "action check and info")
+        best[k] for k in ("simulator step", "observation (corner)", "action check and info")
     ]
     python_cpu = step_cpu - sum(c for c, _ in accounted)
     python_wall = step_wall - sum(w for _, w in accounted)
