@@ -2,13 +2,15 @@
 PYTHON ?= $(if $(wildcard .venv/bin/python),.venv/bin/python,python3)
 SCALE ?= paper
 OUT ?= outputs/paper
-LAUNCHER ?= joblib
+LAUNCHER ?= pool
+# Worker processes of the reproduction's local pool (LAUNCHER=ray: Ray's own).
+JOBS ?= 2
 ARGS ?=
 # pytest-xdist processes for the default suite (`auto`: one per core); files stay whole on one
 # process (--dist loadfile), so a module's fixtures are built once.
 TEST_WORKERS ?= 2
 
-.PHONY: install test test-slow test-lowest lint format bench reproduce-paper
+.PHONY: install test test-slow test-lowest lint format bench reproduce-paper reproduce-study
 
 install:  ## install shiv and its development tools into the current environment
 	$(PYTHON) -m pip install -e ".[dev]"
@@ -48,5 +50,8 @@ bench:  ## speed benchmarks (print their figures; minutes)
 	$(PYTHON) benchmarks/bench_scaling.py
 	$(PYTHON) benchmarks/bench_exact_speedups.py
 
-reproduce-paper:  ## every figure and table into $(OUT) (SCALE=quick: minutes); re-run to resume
-	$(PYTHON) -m shiv.experiments.reproduce --scale $(SCALE) --out $(OUT) --launcher $(LAUNCHER) $(ARGS)
+reproduce-paper:  ## the paper's artifacts into $(OUT) (SCALE=quick: minutes); re-run to resume
+	$(PYTHON) -m shiv.experiments.reproduce --scope paper --scale $(SCALE) --out $(OUT) --launcher $(LAUNCHER) --jobs $(JOBS) $(ARGS)
+
+reproduce-study:  ## the paper's artifacts, the equal-budget curves and the ablations into $(OUT); reuses reproduce-paper's runs
+	$(PYTHON) -m shiv.experiments.reproduce --scope study --scale $(SCALE) --out $(OUT) --launcher $(LAUNCHER) --jobs $(JOBS) $(ARGS)

@@ -37,7 +37,7 @@ def domain_of(stage: str, artifact: str) -> str:
 def projection(out: Path, scale: str) -> pd.DataFrame:
     """A row per stage: planned runs, finished runs, their mean seconds, and the projected
     seconds of the unfinished ones."""
-    plans = plan_all([a.name for a in ARTIFACTS], scale, out / "sweeps", "joblib", None, [])
+    plans = plan_all([a.name for a in ARTIFACTS], scale, out / "sweeps", None, [])
     shared = {str(p.sweep_dir) for p in plans if p.kind in RANDOM_KINDS}
     found: dict[str, pd.DataFrame] = {}
     rows = []

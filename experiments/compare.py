@@ -30,7 +30,7 @@ CIRCUMSTANCE_COLUMNS = ("wall_time_s", "config_hash")
 #: shared-work cache, which holds no result of its own and exists only when it was on, and
 #: the time table, which holds only how long things took).
 SKIPPED_PARTS = ("logs", ".hydra", "cache")
-SKIPPED_NAMES = ("multirun.yaml", "manifest.json", "timing.csv")
+SKIPPED_NAMES = ("multirun.yaml", "manifest.json", "timing.csv", ".reused")
 
 
 def is_circumstance(column: str) -> bool:

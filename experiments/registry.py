@@ -246,6 +246,14 @@ ARTIFACTS += tuple(
     for domain in EQUAL_BUDGET_DOMAINS
 )
 BY_NAME: dict[str, Artifact] = {a.name: a for a in ARTIFACTS}
+#: What each scope of the reproduction runs: ``paper``, the paper's own artifacts (Fig. 3-5
+#: with their random controls, Fig. 6 with its equal-budget curves, Table I, the sigma
+#: procedure); ``study``, those and the equal-budget learning curves (and, in the pipeline,
+#: every ablation with its random control and the confirmation on fresh seeds).
+SCOPES: dict[str, tuple[str, ...]] = {
+    "paper": tuple(a.name for a in ARTIFACTS if a.kind != "equal_budget"),
+    "study": tuple(a.name for a in ARTIFACTS),
+}
 NAMES: tuple[str, ...] = tuple(BY_NAME)
 LEARNING_CURVES: tuple[str, ...] = tuple(a.name for a in ARTIFACTS if a.kind == "learning_curve")
 

@@ -143,6 +143,51 @@ def held_out_loss(env: ShivEnv, estimator: Any, trajectory: Any) -> np.ndarray:
     return l2_errors(as_control_matrix(controls, n), as_control_matrix(labels, n))
 
 
+def grid_point(
+    env: ShivEnv,
+    estimator: Any,
+    X0: np.ndarray,
+    U0: np.ndarray,
+    sigma: float,
+    sigma_r: float,
+    *,
+    horizon: int,
+    iterations: int = PAPER_ITERATIONS,
+    seed: int = DEVELOPMENT_SEED,
+    make_selector: Callable[[float, float], Any] | None = None,
+) -> dict[str, float]:
+    """One grid point's trial (the module docstring): SHIV with (``sigma``, ``sigma_r``) for
+    ``iterations`` iterations from D0 = (``X0``, ``U0``), then the held-out loss of its final
+    policy; its row of the grid table (before :func:`choose`).
+
+    A trial depends on its arguments alone (every roll-out reseeds the domain from
+    ``seed``), so the grid's points can be measured one at a time, in any order, in any
+    process: :func:`tune_bandwidths` takes rows measured so (``done``).
+    """
+    build = make_selector or (lambda s, r: SHIV(sigma=s, sigma_r=r))
+    learner = OnlineLearner(
+        env,
+        estimator,
+        build(float(sigma), float(sigma_r)),
+        iterations=iterations,
+        horizon=horizon,
+        seed=seed,
+        progress=False,
+        description=f"tuning sigma={sigma:g} sigma_r={sigma_r:g}",
+    )
+    last = learner.learn(X0, U0)[-1]
+    loss = held_out_loss(env, estimator, last.trajectory)
+    return {
+        "sigma": float(sigma),
+        "sigma_r": float(sigma_r),
+        "labels": int(last.states_labeled),
+        "loss": float(loss.mean()),
+        "loss_se": float(loss.std(ddof=1) / math.sqrt(loss.size)) if loss.size > 1 else 0.0,
+        "n_states": int(loss.size),
+        "cost": float(last.cost),
+    }
+
+
 def tune_bandwidths(
     env: ShivEnv,
     estimator: Any,
@@ -156,6 +201,7 @@ def tune_bandwidths(
     tolerance: float = 0.1,
     make_selector: Callable[[float, float], Any] | None = None,
     on_trial: Callable[[dict[str, float]], None] | None = None,
+    done: dict[tuple[float, float], dict[str, float]] | None = None,
 ) -> TuningResult:
     """The paper's grid search for (sigma, sigma_r): one SHIV trial per grid point.
 
@@ -184,6 +230,10 @@ def tune_bandwidths(
         Give one to set SHIV's other parameters (nu, nu_r, eps, an engine of your own).
     on_trial : callable, optional
         Called with each grid point's row as it is measured (progress, logging).
+    done : dict, optional
+        Rows of grid points already measured (:func:`grid_point`), by (sigma, sigma_r):
+        they are taken as they are, and only the others are measured (D0 is collected only
+        if one is missing).
 
     Returns
     -------
@@ -195,34 +245,31 @@ def tune_bandwidths(
     """
     if not sigmas or not sigma_rs:
         raise ValueError("sigmas and sigma_rs must each hold at least one bandwidth")
-    X0, U0 = demonstrations(seed) if callable(demonstrations) else demonstrations
-    build = make_selector or (lambda s, r: SHIV(sigma=s, sigma_r=r))
+    done = done or {}
+    points = list(itertools.product(sigmas, sigma_rs))
+    missing = [p for p in points if (float(p[0]), float(p[1])) not in done]
+    X0 = U0 = None
+    if missing:
+        X0, U0 = demonstrations(seed) if callable(demonstrations) else demonstrations
     rows = []
-    for sigma, sigma_r in itertools.product(sigmas, sigma_rs):
-        learner = OnlineLearner(
-            env,
-            estimator,
-            build(float(sigma), float(sigma_r)),
-            iterations=iterations,
-            horizon=horizon,
-            seed=seed,
-            progress=False,
-            description=f"tuning sigma={sigma:g} sigma_r={sigma_r:g}",
-        )
-        last = learner.learn(X0, U0)[-1]
-        loss = held_out_loss(env, estimator, last.trajectory)
-        row = {
-            "sigma": float(sigma),
-            "sigma_r": float(sigma_r),
-            "labels": int(last.states_labeled),
-            "loss": float(loss.mean()),
-            "loss_se": float(loss.std(ddof=1) / math.sqrt(loss.size)) if loss.size > 1 else 0.0,
-            "n_states": int(loss.size),
-            "cost": float(last.cost),
-        }
-        rows.append(row)
-        if on_trial is not None:
-            on_trial(row)
+    for sigma, sigma_r in points:
+        row = done.get((float(sigma), float(sigma_r)))
+        if row is None:
+            row = grid_point(
+                env,
+                estimator,
+                X0,
+                U0,
+                sigma,
+                sigma_r,
+                horizon=horizon,
+                iterations=iterations,
+                seed=seed,
+                make_selector=make_selector,
+            )
+            if on_trial is not None:
+                on_trial(row)
+        rows.append(dict(row))
     table = choose(pd.DataFrame(rows), tolerance)[list(TABLE_COLUMNS)]
     picked = table[table["chosen"]].iloc[0]
     note = flat_loss_note(table)

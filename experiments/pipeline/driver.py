@@ -1,25 +1,27 @@
-"""The reproduction's driver: run every stage in order, aggregate, report, resumably.
+"""The reproduction's driver: one queue of every run of a scope, then the report.
 
-Runs each stage of :func:`shiv.experiments.pipeline.plan.plan_all` through a Hydra launcher
-plugin (joblib by default; Ray or submitit when asked), then aggregates the saved results
-into the artifacts, ``ablations.csv``, ``summary.csv`` and ``REPORT.md``
-(:mod:`shiv.experiments.report`), and prints the time table
-(:mod:`shiv.experiments.pipeline.timing`). ``python -m shiv.experiments.reproduce`` is its
-command line.
+``python -m shiv.experiments.reproduce`` (its command line: :func:`main`; ``make
+reproduce-paper`` and ``make reproduce-study`` call it) plans the scope's stages
+(:mod:`shiv.experiments.pipeline.plan`), turns them into one graph of jobs
+(:mod:`shiv.experiments.pipeline.jobs`) and settles it on an executor
+(:mod:`shiv.experiments.pipeline.executors`: a local pool of ``--jobs`` worker processes, or
+Ray tasks) with no barrier between stages. Each artifact is aggregated as soon as its own
+jobs are done; at the end come ``ablations.csv``, ``summary.csv``, ``REPORT.md`` and the time
+table (:mod:`shiv.experiments.pipeline.timing`).
 
-Resuming: a run that finds a ``results.csv`` of its own config hash in its directory returns
-it without recomputing (:mod:`shiv.app.run_identity`). Results are written atomically as a
-run's last step and aggregation reads nothing else, so a killed reproduction leaves only
-finished runs behind, and re-running the same command computes just the missing ones and
-writes the same artifacts. A stage whose every run is finished is not launched at all
-(:mod:`shiv.experiments.pipeline.finished_stages` makes each job's check here, without the
-launcher's second a job). One reproduction writes an output directory at a time
-(:class:`OutputLock`).
+Two scopes write into the same ``--out``: ``paper`` (the paper's artifacts) and ``study``
+(those, the equal-budget learning curves and every ablation with its random control); a
+study after a paper-scope reproduction reuses every run that one finished.
 
-Anything after the options is passed to every ``shiv-run`` call, e.g. launcher settings::
+Resuming: every job writes to a fixed directory, and a job whose directory holds the
+finished run of its very fingerprint is taken as it is, at the cost of composing its config
+(:mod:`shiv.experiments.pipeline.run_queue`). Results are written atomically as a run's last
+step and aggregation reads nothing else, so a killed reproduction leaves only finished runs
+(and checkpoints) behind, and the same command computes just the missing ones and writes
+the same artifacts. Its workers die with it, however it dies. One reproduction writes an
+output directory at a time (:class:`OutputLock`).
 
-    python -m shiv.experiments.reproduce --launcher submitit_slurm \\
-        hydra.launcher.partition=gpu hydra.launcher.timeout_min=120
+Anything after the options is an override for every run (e.g. ``domain.eval_episodes=1``).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Mapping
 from pathlib import Path
 
 import pandas as pd
@@ -36,45 +39,36 @@ from filelock import FileLock, Timeout
 
 from shiv.app.memory import prefer_small_pages
 from shiv.experiments.artifacts import aggregate
-from shiv.experiments.pipeline.finished_stages import skip_if_finished
-from shiv.experiments.pipeline.launch import run_sweep, sweep_env
-from shiv.experiments.pipeline.plan import LAUNCHERS, SCALES, SweepPlan, plan_all, progress_dirs
-from shiv.experiments.pipeline.progress import SweepProgress
-from shiv.experiments.pipeline.stages import (
-    STAGES_FILE,
-    earlier_stages,
-    record_end,
-    stage_log,
-    stage_row,
-    write_stages,
-)
+from shiv.experiments.pipeline.executors import LAUNCHERS, executor
+from shiv.experiments.pipeline.jobs import GRID, Graph, Job, build_graph
+from shiv.experiments.pipeline.plan import SCALES, SweepPlan, plan_all
+from shiv.experiments.pipeline.progress import Progress
+from shiv.experiments.pipeline.records import JobRecord, Records, logged_run_seconds
+from shiv.experiments.pipeline.run_queue import Preparer, RunQueue, Settled
 from shiv.experiments.pipeline.timing import format_timing, timing_table, write_timing
-from shiv.experiments.registry import NAMES
+from shiv.experiments.registry import NAMES, SCOPES
 from shiv.experiments.report.ablations import ablation_table, write_ablation_table
 from shiv.experiments.report.document import write_report
 from shiv.experiments.report.summary import build_summary, write_summary
 
-
-def _raise_on_sigterm(signum: int, _frame: object) -> None:
-    raise KeyboardInterrupt(f"signal {signum}")
+#: Worker processes of the local pool by default: one per core of a 2-core machine.
+DEFAULT_WORKERS = 2
 
 
 def write_outputs(
     out: Path,
-    done: dict[str, Path],
+    done: Mapping[str, Path],
     scale: str,
-    ablation_dirs: dict[str, Path] | None = None,
+    ablation_dirs: Mapping[str, Path] | None = None,
     failed: list[str] | None = None,
 ) -> None:
-    """Aggregate every finished sweep into ``out``, then ``ablations.csv``, ``summary.csv``
-    and ``REPORT.md``.
+    """``ablations.csv``, ``summary.csv`` and ``REPORT.md`` from the artifacts aggregated in
+    ``out`` (``done``: artifact -> its sweep directory).
 
-    Only sweeps that completed are re-aggregated: the artifacts of a failed sweep are left
-    as an earlier reproduction wrote them, its rows of an existing ``summary.csv`` are kept
-    (not replaced by "n/a"), and the report lists what this reproduction did not re-run.
+    The artifacts of a sweep that failed are left as an earlier reproduction wrote them, its
+    rows of an existing ``summary.csv`` are kept (not replaced by "n/a"), and the report
+    lists what this reproduction did not re-run.
     """
-    for name, sweep_dir in done.items():
-        aggregate(name, sweep_dir, out)
     ablations = ablation_table(done, ablation_dirs or {})
     write_ablation_table(ablations, out / "ablations.csv")
     summary = build_summary(out, done, scale)
@@ -141,45 +135,123 @@ def print_timing(out: Path) -> None:
     print(f"reproduce: time per artifact and stage\n{format_timing(table)}", file=sys.stderr)
 
 
-def start_stamp(directory: Path) -> float:
-    """Write ``directory/.started`` and return its modification time: the reproduction's
-    start on the clock of the file system the runs write to (which may be a cluster's)."""
-    directory.mkdir(parents=True, exist_ok=True)
-    stamp = directory / ".started"
-    stamp.write_text(f"{time.time()}\n")
-    return stamp.stat().st_mtime
+def grid_points_of(plans: list[SweepPlan], preparer: Preparer) -> dict[str, list]:
+    """Per job that tunes its bandwidths (``method.sigma=auto``), its search's grid points."""
+    from omegaconf import open_dict
+
+    from shiv.app.tune import grid_points
+    from shiv.experiments.pipeline.jobs import job_id
+
+    points: dict[str, list] = {}
+    for plan in plans:
+        if plan.artifact != "sigma_procedure":
+            continue
+        for params in plan.jobs:
+            probe = Job(
+                "probe",
+                plan.name,
+                plan.artifact,
+                plan.kind,
+                str(plan.sweep_dir),
+                tuple(plan.overrides),
+                dict(params),
+            )
+            cfg = preparer.compose(probe)
+            with open_dict(cfg):
+                del cfg["hydra"]
+            if cfg.tune.cache_dir is not None:
+                points[job_id(plan, params)] = grid_points(cfg)
+    return points
+
+
+class Aggregator:
+    """Aggregates each artifact as soon as every job of its own sweep (and random control)
+    is done, and keeps what the report needs: the artifacts done, the ablations' directories,
+    the stages that failed."""
+
+    def __init__(self, plans: list[SweepPlan], graph: Graph, out: Path, say: object) -> None:
+        self.out, self.say = out, say
+        self.sweep_dirs = {p.artifact: p.sweep_dir for p in plans if p.kind == "main"}
+        self.ablation_sweeps = {p.ablation: p.sweep_dir for p in plans if p.kind == "ablation"}
+        self.members: dict[str, set[str]] = {}
+        for job in graph.jobs:
+            key = f"ablation:{job.ablation}" if job.ablation else job.artifact
+            self.members.setdefault(key, set()).add(job.id)
+        self.settled: dict[str, str] = {}
+        self.done: dict[str, Path] = {}
+        self.ablation_dirs: dict[str, Path] = {}
+        self.failed: list[str] = []
+
+    def settle(self, settled: Settled) -> None:
+        job = settled.job
+        self.settled[job.id] = settled.status
+        if settled.status in ("failed", "skipped") and job.stage not in self.failed:
+            self.failed.append(job.stage)
+        key = f"ablation:{job.ablation}" if job.ablation else job.artifact
+        members = self.members[key]
+        if not all(m in self.settled for m in members):
+            return
+        if any(self.settled[m] not in ("done", "reused") for m in members):
+            self.say(f"reproduce: {key} not aggregated: some of its runs did not finish")
+            return
+        if job.ablation:
+            self.ablation_dirs[job.ablation] = self.ablation_sweeps[job.ablation]
+            return
+        aggregate(job.artifact, self.sweep_dirs[job.artifact], self.out)
+        self.done[job.artifact] = self.sweep_dirs[job.artifact]
+        self.say(f"reproduce: {job.artifact} aggregated ({len(members)} jobs)")
 
 
 def reproduce(
     scale: str = "paper",
     out: str | Path = "outputs/paper",
-    launcher: str = "joblib",
+    scope: str = "study",
+    launcher: str = "pool",
+    workers: int = DEFAULT_WORKERS,
     seeds: int | None = None,
     only: list[str] | None = None,
     extra: list[str] | None = None,
     progress: bool | None = None,
-    ablations: bool = True,
+    ablations: bool | None = None,
     cache: bool = True,
+    pictures: bool = False,
 ) -> int:
-    """Run the sweeps, aggregate and report. Returns 0, or 1 if a sweep failed.
+    """Run a scope's jobs, aggregate and report. Returns 0, 1 if a job failed, 3 if another
+    reproduction holds ``out``, 130 when interrupted.
 
-    ``cache``: every run reuses the work the methods of a seed share from
-    ``<out>/cache`` (:mod:`shiv.app.cache`; the results are the same without it).
+    ``only``: a subset of the scope's artifacts. ``ablations``: run the ablations of the
+    artifacts run (default: in the ``study`` scope only). ``cache``: every run reuses the
+    work the methods of a seed share from ``<out>/cache`` (:mod:`shiv.app.cache`; the
+    results are the same without it). ``pictures``: each run draws its own pictures too
+    (``pictures=true``; nothing of the reproduction reads them, and at quick scale they took
+    more of a run's time than the run: off by default).
     """
     if scale not in SCALES:
         raise ValueError(f"scale={scale!r} is not allowed: one of {SCALES}")
-    names = list(only) if only else list(NAMES)
+    if scope not in SCOPES:
+        raise ValueError(f"scope={scope!r} is not allowed: one of {tuple(SCOPES)}")
+    if launcher not in LAUNCHERS:
+        raise ValueError(f"launcher={launcher!r} is not allowed: one of {LAUNCHERS}")
+    if workers < 1:
+        raise ValueError(f"jobs={workers} is not allowed: at least one worker")
+    names = list(only) if only else list(SCOPES[scope])
     unknown = sorted(set(names) - set(NAMES))
     if unknown:
         raise ValueError(f"unknown sweeps {unknown}: choose from {list(NAMES)}")
     out = Path(out)
     root = out / "sweeps"
-    extra = [*([cache_override(out)] if cache else []), *(extra or [])]
-    plans = plan_all(names, scale, root, launcher, seeds, extra, ablations)
+    extra = [
+        *([cache_override(out)] if cache else []),
+        *([] if pictures else ["pictures=false"]),
+        *(extra or []),
+    ]
+    with_ablations = scope == "study" if ablations is None else ablations
+    plans = plan_all(names, scale, root, seeds, extra, with_ablations)
     total = sum(p.n_runs for p in plans)
     print(
-        f"reproduce: {len(plans)} sweeps, {total} runs at scale={scale} with "
-        f"hydra/launcher={launcher}; runs in {root}, logs in {out / 'logs'}",
+        f"reproduce: {scope} scope, {total} runs of {len(plans)} sweeps at scale={scale} on "
+        f"{'a local pool of ' + str(workers) + ' workers' if launcher == 'pool' else 'Ray'}; "
+        f"runs in {root}, logs in {out / 'logs'}",
         file=sys.stderr,
     )
     out.mkdir(parents=True, exist_ok=True)
@@ -192,102 +264,145 @@ def reproduce(
         )
         return 3
     try:
-        return _reproduce_locked(plans, out, root, scale, launcher, total, progress)
+        return _reproduce_locked(plans, out, scale, scope, launcher, workers, progress)
     finally:
         lock.release()
+
+
+def _raise_on_sigterm(signum: int, _frame: object) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
 
 
 def _reproduce_locked(
     plans: list[SweepPlan],
     out: Path,
-    root: Path,
     scale: str,
+    scope: str,
     launcher: str,
-    total: int,
+    workers: int,
     progress: bool | None,
 ) -> int:
-    env = sweep_env(launcher)
+    from hydra import initialize_config_module
+
+    from shiv.app.config import register_configs
+
     started = time.perf_counter()
-    stages = earlier_stages(out / "logs" / STAGES_FILE)
-    running: tuple[SweepPlan, float] | None = None
-    done: dict[str, Path] = {}
-    ablation_dirs: dict[str, Path] = {}
-    failed: list[str] = []
+    records = Records(out / "logs")
+    records.logs.mkdir(parents=True, exist_ok=True)
+    records.open_attempt(time.time(), scope, scale, workers)
     previous = signal.signal(signal.SIGTERM, _raise_on_sigterm)
+    register_configs()
+    pool = None
     try:
-        with SweepProgress(
-            progress_dirs(plans),
-            description=f"reproduce ({scale})",
-            disable=None if progress is None else not progress,
-            since=start_stamp(out / "logs"),
-        ) as bar:
-            for plan in plans:
-                if plan.kind == "random" and plan.artifact not in done:
-                    bar.write(f"reproduce: {plan.name} skipped: its SHIV runs did not finish")
-                    failed.append(plan.name)
-                    continue
-                if plan.kind == "ablation_random" and plan.ablation not in ablation_dirs:
-                    bar.write(f"reproduce: {plan.name} skipped: the ablation's runs did not finish")
-                    failed.append(plan.name)
-                    continue
-                bar.set_stage(plan.name)
-                t0 = time.perf_counter()
-                running = plan, t0
-                if skip_if_finished(plan.sweep_dir, plan.overrides, plan.jobs):
-                    code, status = 0, "already finished, not launched"
-                else:
-                    stages.append(stage_row(plan, float("nan"), None))
-                    write_stages(stages, out / "logs" / STAGES_FILE)
-                    code = run_sweep(plan, stage_log(out / "logs", plan.name), env)
-                    status = "done" if code == 0 else f"FAILED (exit {code})"
-                finished = bar.refresh()
-                wall_s = time.perf_counter() - t0
-                bar.write(
-                    f"reproduce: {plan.name} {status} in {wall_s:.0f} s; "
-                    f"{finished}/{total} runs finished"
-                )
-                running = None
-                record_end(stages, stage_row(plan, wall_s, code))
-                write_stages(stages, out / "logs" / STAGES_FILE)
-                if code != 0:
-                    failed.append(plan.name)
-                elif plan.kind == "main":
-                    done[plan.name] = plan.sweep_dir
-                elif plan.kind == "ablation":
-                    ablation_dirs[plan.name.removeprefix("ablation:")] = plan.sweep_dir
+        with initialize_config_module(config_module="shiv.conf", version_base="1.3"):
+            preparer = Preparer()
+            graph = build_graph(plans, grid_points_of(plans, preparer))
+            with Progress(
+                len(graph.jobs),
+                description=f"reproduce ({scope}, {scale})",
+                disable=None if progress is None else not progress,
+            ) as bar:
+                aggregator = Aggregator(plans, graph, out, bar.write)
+                running: dict[str, str] = {}
+
+                def settled(s: Settled) -> None:
+                    _record(records, s)
+                    running.pop(s.job.id, None)
+                    if s.status == "failed":
+                        error = str(s.outcome.get("error", "")).strip().splitlines()
+                        bar.write(f"reproduce: {s.job.id} FAILED: {error[0] if error else ''}")
+                    bar.settle(s.status == "done", list(running.values()))
+                    aggregator.settle(s)
+
+                pool = executor(launcher, workers)
+                queue = RunQueue(graph, _Tracking(pool, running, graph), settled, preparer)
+                statuses = queue.run()
     except KeyboardInterrupt:
-        if running is not None:
-            plan, t0 = running
-            record_end(stages, stage_row(plan, time.perf_counter() - t0, 130))
-            write_stages(stages, out / "logs" / STAGES_FILE)
+        if pool is not None:
+            pool.close(kill=True)
+            pool = None
+        records.close_attempt(time.perf_counter() - started, 130)
         print(
             "reproduce: interrupted; finished runs are kept, run the same command to resume",
             file=sys.stderr,
         )
         return 130
     finally:
+        if pool is not None:
+            pool.close()
         signal.signal(signal.SIGTERM, previous)
-    out.mkdir(parents=True, exist_ok=True)
-    if not done:
+    failed = aggregator.failed
+    if aggregator.done:
+        write_outputs(out, aggregator.done, scale, aggregator.ablation_dirs, failed)
+    else:
+        print(f"reproduce: no sweep completed; {out} is left as it was", file=sys.stderr)
+    code = 1 if any(s in ("failed", "skipped") for s in statuses.values()) else 0
+    records.close_attempt(time.perf_counter() - started, code)
+    if aggregator.done:
+        print_timing(out)
         print(
-            f"reproduce: no sweep completed; the artifacts in {out} are left as they were",
+            f"reproduce: artifacts, summary.csv and REPORT.md in {out} "
+            f"({time.perf_counter() - started:.0f} s in all)",
             file=sys.stderr,
         )
-        for name in failed:
-            log = stage_log(out / "logs", name)
-            print(f"reproduce: sweep {name} failed; see {log}", file=sys.stderr)
-        return 1
-    write_outputs(out, done, scale, ablation_dirs, failed)
-    print_timing(out)
-    print(
-        f"reproduce: artifacts, summary.csv and REPORT.md in {out} "
-        f"({time.perf_counter() - started:.0f} s in all)",
-        file=sys.stderr,
-    )
     for name in failed:
-        log = stage_log(out / "logs", name)
-        print(f"reproduce: sweep {name} failed; see {log}", file=sys.stderr)
-    return 1 if failed else 0
+        print(
+            f"reproduce: stage {name} did not finish; see {out / 'logs' / 'jobs.csv'}",
+            file=sys.stderr,
+        )
+    return code
+
+
+class _Tracking:
+    """The executor, noting which artifact each submitted job is of (the progress line)."""
+
+    def __init__(self, pool: object, running: dict[str, str], graph: Graph) -> None:
+        self.pool, self.running, self.jobs = pool, running, graph.by_id
+
+    @property
+    def free(self) -> int:
+        return self.pool.free
+
+    def submit(self, payload: dict) -> None:
+        self.running[payload["job"]] = self.jobs[payload["job"]].artifact
+        self.pool.submit(payload)
+
+    def next_outcome(self, timeout: float) -> dict | None:
+        return self.pool.next_outcome(timeout)
+
+
+def _record(records: Records, s: Settled) -> None:
+    """``s`` as a row of jobs.csv."""
+    outcome = s.outcome
+    start = outcome.get("start")
+    end = outcome.get("end")
+    base = records.started
+    start_s = round(start - base, 3) if start is not None else records.since_start()
+    end_s = round(end - base, 3) if end is not None else records.since_start()
+    if s.job.kind == GRID:
+        run_s = round(end - start, 3) if start is not None and end is not None else float("nan")
+    else:
+        run_s = logged_run_seconds(s.run_dir) if s.run_dir is not None else float("nan")
+    records.add_job(
+        JobRecord(
+            attempt=records.attempt,
+            job=s.job.id,
+            stage=s.job.stage,
+            artifact=s.job.artifact,
+            kind=s.job.kind,
+            run_dir=str(s.run_dir or ""),
+            after=" ".join(s.job.after),
+            worker=str(outcome.get("worker", "")),
+            start_s=start_s,
+            end_s=end_s,
+            run_s=run_s,
+            reused=s.status == "reused",
+            status=s.status,
+        )
+    )
+    if s.status == "failed" and s.run_dir is not None and outcome.get("error"):
+        s.run_dir.mkdir(parents=True, exist_ok=True)
+        (s.run_dir / "job_error.txt").write_text(str(outcome["error"]))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -295,16 +410,31 @@ def main(argv: list[str] | None = None) -> int:
     prefer_small_pages()
     parser = argparse.ArgumentParser(
         prog="python -m shiv.experiments.reproduce",
-        description="Run every paper sweep and write its artifacts, summary.csv and REPORT.md.",
-        epilog="Other arguments (key=value) are passed to every shiv-run call, e.g. "
-        "hydra.launcher.partition=gpu for submitit_slurm.",
+        description="Run a scope's runs as one queue and write its artifacts, summary.csv "
+        "and REPORT.md.",
+        epilog="Other arguments (key=value) are overrides for every run.",
     )
     parser.add_argument("--scale", choices=SCALES, default="paper")
     parser.add_argument("--out", type=Path, default=Path("outputs/paper"))
     parser.add_argument(
+        "--scope",
+        choices=tuple(SCOPES),
+        default="study",
+        help="paper: the paper's artifacts; study: those, the equal-budget curves and the "
+        "ablations (default)",
+    )
+    parser.add_argument(
         "--launcher",
-        default="joblib",
-        help=f"a hydra/launcher option: {', '.join(LAUNCHERS)} (default joblib, every core)",
+        choices=LAUNCHERS,
+        default="pool",
+        help="pool: local worker processes (default); ray: Ray tasks (RAY_ADDRESS, or a "
+        "local Ray instance)",
+    )
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=int(os.environ.get("JOBS", DEFAULT_WORKERS)),
+        help=f"workers of the local pool (default {DEFAULT_WORKERS}, or JOBS)",
     )
     parser.add_argument("--seeds", type=int, default=None, help="seeds per sweep")
     parser.add_argument(
@@ -313,7 +443,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--no-ablations",
         action="store_true",
-        help="skip the ablation sweeps (the REPORT's ablation table is then empty)",
+        help="skip the ablations of the study scope (the REPORT's ablation table is then empty)",
     )
     parser.add_argument(
         "--no-cache",
@@ -321,19 +451,27 @@ def main(argv: list[str] | None = None) -> int:
         help="compute the work every method of a seed shares in every run instead of once "
         f"(default: reuse it from <out>/{CACHE_DIR}; the results are the same)",
     )
-    parser.add_argument("overrides", nargs="*", help="Hydra overrides for every shiv-run call")
+    parser.add_argument(
+        "--pictures",
+        action="store_true",
+        help="each run also draws its own pictures (nothing of the reproduction reads them)",
+    )
+    parser.add_argument("overrides", nargs="*", help="overrides for every run")
     args = parser.parse_intermixed_args(argv)
     only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
     try:
         return reproduce(
             args.scale,
             args.out,
+            args.scope,
             args.launcher,
+            args.jobs,
             args.seeds,
             only,
             args.overrides,
-            ablations=not args.no_ablations,
+            ablations=False if args.no_ablations else None,
             cache=not args.no_cache,
+            pictures=args.pictures,
         )
     except ValueError as err:
         print(f"reproduce: {err}", file=sys.stderr)

@@ -16,7 +16,6 @@ seed count go to another directory, so they are never mixed into an aggregate.
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,8 +27,6 @@ from shiv.experiments.registry import compose_sweep, expand, jobs
 from shiv.experiments.report.ablations import ABLATIONS, Ablation
 
 SCALES = ("paper", "quick")
-
-LAUNCHERS = ("joblib", "ray", "submitit_local", "submitit_slurm")
 
 #: Seeds (tracks, trials, start poses) per sweep at quick scale; paper scale uses the sweep's.
 QUICK_SEEDS = 3
@@ -53,18 +50,6 @@ class SweepPlan:
     #: The sweeper's parameters of every job (e.g. ``{"method": "shiv", "seed": "2"}``).
     jobs: list[dict[str, str]] = field(default_factory=list)
 
-    def command(self) -> list[str]:
-        """The subprocess command: ``shiv-run -m`` through
-        :mod:`shiv.experiments.pipeline.sweep_process`, which takes its workers down with it
-        when the reproduction dies."""
-        return [
-            sys.executable,
-            "-m",
-            "shiv.experiments.pipeline.sweep_process",
-            "-m",
-            *self.overrides,
-        ]
-
 
 def first_seeds(value: str, n_seeds: int) -> str:
     """The first ``n_seeds`` of a sweep's seed parameter: ``range(a,a+n)`` for a range of
@@ -80,7 +65,6 @@ def plan_sweep(
     name: str,
     scale: str,
     root: Path,
-    launcher: str,
     seeds: int | None,
     extra: list[str],
     *,
@@ -112,7 +96,6 @@ def plan_sweep(
     overrides = [
         f"sweep={name}",
         f"scale={scale}",
-        f"hydra/launcher={launcher}",
         f"hydra.sweep.dir={sweep_dir}",
     ]
     if spec.subdir is not None:
@@ -136,7 +119,7 @@ def plan_sweep(
 
 
 def plan_random_control(
-    main: SweepPlan, scale: str, root: Path, launcher: str, seeds: int | None, extra: list[str]
+    main: SweepPlan, scale: str, root: Path, seeds: int | None, extra: list[str]
 ) -> SweepPlan:
     """The random control of a learning-curve sweep: the same sweep directory and seeds,
     ``method=random`` matched per iteration to the sweep's SHIV runs of the same seed."""
@@ -144,7 +127,6 @@ def plan_random_control(
         main.artifact,
         scale,
         root,
-        launcher,
         seeds,
         extra,
         methods=("random",),
@@ -166,7 +148,7 @@ def ablation_directory(ablation: Ablation, n_seeds: int | None) -> str:
 
 
 def plan_ablation(
-    ablation: Ablation, scale: str, root: Path, launcher: str, seeds: int | None, extra: list[str]
+    ablation: Ablation, scale: str, root: Path, seeds: int | None, extra: list[str]
 ) -> SweepPlan:
     """An ablation's sweep: its artifact's sweep with the ablation's methods and overrides,
     into ``ablations/<name>`` (``ablations/<name>-<n>seeds`` when it runs fewer seeds)."""
@@ -176,7 +158,6 @@ def plan_ablation(
         ablation.artifact,
         scale,
         root,
-        launcher,
         seeds,
         extra,
         methods=methods,
@@ -193,7 +174,6 @@ def plan_ablation_random_control(
     ablation: Ablation,
     scale: str,
     root: Path,
-    launcher: str,
     seeds: int | None,
     extra: list[str],
 ) -> SweepPlan:
@@ -207,7 +187,6 @@ def plan_ablation_random_control(
         ablation.artifact,
         scale,
         root,
-        launcher,
         seeds,
         extra,
         methods=("random",),
@@ -224,34 +203,24 @@ def plan_all(
     names: list[str],
     scale: str,
     root: Path,
-    launcher: str,
     seeds: int | None,
     extra: list[str],
     ablations: bool = True,
 ) -> list[SweepPlan]:
-    """Every stage of a reproduction of ``names``, in launch order."""
+    """Every stage of a reproduction of ``names`` (and, with ``ablations``, the ablations of
+    those artifacts with their random controls), in plan order."""
     plans = []
     for name in names:
-        main = plan_sweep(name, scale, root, launcher, seeds, extra)
+        main = plan_sweep(name, scale, root, seeds, extra)
         plans.append(main)
         if kind_of(name).random_control:
-            plans.append(plan_random_control(main, scale, root, launcher, seeds, extra))
+            plans.append(plan_random_control(main, scale, root, seeds, extra))
     if ablations:
         for a in ABLATIONS:
             if a.artifact not in names:
                 continue
-            plan = plan_ablation(a, scale, root, launcher, seeds, extra)
+            plan = plan_ablation(a, scale, root, seeds, extra)
             plans.append(plan)
             if a.has_random_control:
-                plans.append(
-                    plan_ablation_random_control(plan, a, scale, root, launcher, seeds, extra)
-                )
+                plans.append(plan_ablation_random_control(plan, a, scale, root, seeds, extra))
     return plans
-
-
-def progress_dirs(plans: list[SweepPlan]) -> list[tuple[Path, int]]:
-    """(directory, jobs) for the progress bar: stages sharing a directory add their jobs."""
-    jobs: dict[Path, int] = {}
-    for plan in plans:
-        jobs[plan.sweep_dir] = jobs.get(plan.sweep_dir, 0) + plan.n_runs
-    return list(jobs.items())

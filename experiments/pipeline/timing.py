@@ -1,34 +1,31 @@
-"""Where a reproduction's time went (``python -m shiv.experiments.timing <out>``).
+"""Where a reproduction's time went: per stage and artifact, and the whole.
 
-For every stage of a finished (or partly finished) reproduction in ``<out>`` (a paper
-sweep, its random control, an ablation) and every artifact: the runs, their seconds
-(``run_s``), the stage's wall seconds (``wall_s``), and the share of the runs' seconds spent
-in roll-outs, the supervisor, policy fits, selector fits and scores, the audit and the
-evaluation episodes (results.csv's ``time_*`` columns; ``other`` is the rest: D0, C_sup,
-building the domain, pictures). A run's seconds are the ones its log records on finishing
-(else its job directory's start, Hydra's ``.hydra`` record, to its manifest, written last):
-one process's elapsed time, its
-CPU time on one core when the machine is not oversubscribed (under load it includes the
-waits for a core). The stages' wall seconds are ``logs/stages.csv`` (written by the
-reproduction, a row per stage and invocation, so a resumed reproduction adds up every
-attempt's time on a stage; an attempt cut without a word, by ``kill -9`` or the machine's end,
-leaves its row open and the next invocation closes it from the stage's log, the attempt's start
-line to the log's last write); an older reproduction without it gets them from its sweep logs
-in the same way (the last attempt only). Writes ``<out>/timing.csv`` and prints the
-table.
+For every stage of a finished (or partly finished) reproduction in ``<out>`` (a paper sweep,
+its random control, an ablation, a bandwidth search's grid) and every artifact: the runs,
+their seconds (``run_s``: what each run's log says on finishing, one process's elapsed
+time; a grid point's, its job's), the wall seconds the stage's jobs spanned (``wall_s``:
+from the first start to the last end of the jobs it ran, summed over the invocations), and
+the share of the runs' seconds spent in roll-outs, the supervisor, policy fits, selector
+fits and scores, the audit and the evaluation episodes (results.csv's ``time_*`` columns;
+``other`` is the rest: D0, C_sup, building the domain, pictures). Stages run side by side,
+so their walls overlap; the whole's wall (``artifact = all``) is the invocations' own,
+from ``logs/attempts.csv`` (:mod:`shiv.experiments.pipeline.records`), and with every
+worker busy it is the run seconds over the workers. A reproduction without a job table
+(from before the queue) gets its runs from its sweep directories and no walls. Writes
+``<out>/timing.csv`` and prints the table.
 """
 
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 from pathlib import Path
 
 import pandas as pd
 
 from shiv.atomic import write_csv_atomic
-from shiv.experiments.pipeline.stages import log_wall_seconds, recorded_stages, stage_log
+from shiv.experiments.pipeline.jobs import GRID
+from shiv.experiments.pipeline.records import logged_run_seconds, read_attempts, read_jobs
 
 TIMING_FILE = "timing.csv"
 #: The phases of an iteration (results.csv's ``time_<phase>_s``), in the table's order.
@@ -50,29 +47,13 @@ COLUMNS = (
     *(f"share_{p}" for p in PHASES),
     "share_other",
 )
-#: A run's log (``shiv.app.run``'s Hydra job log) and its line on finishing.
-RUN_LOG = "shiv-run.log"
-_FINISHED = re.compile(r"run finished in ([0-9.]+) s")
-
-
-def logged_run_seconds(run_dir: Path) -> float:
-    """The seconds the run's own log gives (its last ``run finished in <s> s`` line in
-    ``shiv-run.log``), NaN without one."""
-    try:
-        found = _FINISHED.findall((run_dir / RUN_LOG).read_text(errors="replace"))
-    except OSError:
-        return float("nan")
-    return float(found[-1]) if found else float("nan")
+#: The kinds of the ablations' stages, which the table counts under ``ablations``.
+ABLATION_KINDS = ("ablation", "ablation_random")
 
 
 def run_seconds(run_dir: Path) -> float:
     """A finished run's seconds: what its log says, else its ``.hydra`` record (the job's
-    start) to its manifest.
-
-    The log comes first because a resumed sweep rewrites the ``.hydra`` record of every
-    run it finds finished, which would make those runs take no time at all; a run resumed
-    from a checkpoint counts its last attempt only.
-    """
+    start) to its manifest (NaN without either)."""
     if (seconds := logged_run_seconds(run_dir)) == seconds:
         return seconds
     start = run_dir / ".hydra" / "config.yaml"
@@ -80,6 +61,18 @@ def run_seconds(run_dir: Path) -> float:
     if not (start.is_file() and end.is_file()):
         return float("nan")
     return max(0.0, end.stat().st_mtime - start.stat().st_mtime)
+
+
+def phase_seconds(run_dir: Path) -> dict[str, float]:
+    """The seconds a finished run's results.csv gives each phase (0 where it has none)."""
+    try:
+        frame = pd.read_csv(Path(run_dir) / "results.csv")
+    except (OSError, ValueError):
+        return dict.fromkeys(PHASES, 0.0)
+    return {
+        phase: float(frame[f"time_{phase}_s"].sum()) if f"time_{phase}_s" in frame else 0.0
+        for phase in PHASES
+    }
 
 
 def run_rows(sweep_dir: Path) -> pd.DataFrame:
@@ -91,56 +84,52 @@ def run_rows(sweep_dir: Path) -> pd.DataFrame:
             continue
         frame = pd.read_csv(results)
         method = str(frame["method"].iloc[0]) if "method" in frame and len(frame) else ""
-        row = {"run_dir": str(run_dir), "method": method, "run_s": run_seconds(run_dir)}
-        for phase in PHASES:
-            column = f"time_{phase}_s"
-            row[phase] = float(frame[column].sum()) if column in frame else 0.0
-        rows.append(row)
+        rows.append(
+            {
+                "run_dir": str(run_dir),
+                "method": method,
+                "run_s": run_seconds(run_dir),
+                **phase_seconds(run_dir),
+            }
+        )
     return pd.DataFrame(rows, columns=["run_dir", "method", "run_s", *PHASES])
 
 
-#: Stages whose runs are a sweep directory's ``method=random`` runs (a random control shares
-#: its directory with the sweep or ablation it is matched to), and the ablations' stages.
-RANDOM_KINDS = ("random", "ablation_random")
-ABLATION_KINDS = ("ablation", "ablation_random")
+def job_rows(out: Path) -> pd.DataFrame:
+    """One row per job of the reproduction in ``out`` (its last settling): its artifact and
+    stage, its run's seconds and phase sums, and each invocation's start and end of it."""
+    jobs = read_jobs(out / "logs")
+    if jobs.empty:
+        return pd.DataFrame()
+    last = jobs.drop_duplicates("job", keep="last").copy()
+    last = last[last["status"].isin(["done", "reused"])]
+    last["stage"] = [
+        f"{stage}:grid" if kind == GRID else stage
+        for stage, kind in zip(last["stage"], last["kind"], strict=True)
+    ]
+    last.loc[last["kind"].isin(ABLATION_KINDS), "artifact"] = "ablations"
+    seconds, phases = [], []
+    for row in last.itertuples(index=False):
+        if row.kind == GRID:
+            seconds.append(float(row.run_s))
+            phases.append(dict.fromkeys(PHASES, 0.0))
+        else:
+            seconds.append(run_seconds(Path(row.run_dir)))
+            phases.append(phase_seconds(Path(row.run_dir)))
+    last["run_s"] = seconds
+    for phase in PHASES:
+        last[phase] = [p[phase] for p in phases]
+    return last
 
 
-def stages_of(out: Path) -> pd.DataFrame:
-    """The stages of the reproduction in ``out``: ``logs/stages.csv`` or, without it, the
-    sweep directories below ``out/sweeps`` and their logs."""
-    attempts = recorded_stages(out / "logs")
-    if attempts is not None:
-        stages = attempts.drop_duplicates("stage", keep="last").set_index("stage")
-        stages["wall_s"] = attempts.groupby("stage")["wall_s"].sum()
-        stages = stages.reset_index()
-        stages.loc[stages["kind"].isin(ABLATION_KINDS), "artifact"] = "ablations"
-        return stages[["stage", "artifact", "kind", "sweep_dir", "wall_s"]]
-    rows = []
-    for label in sorted(p for p in (out / "sweeps").glob("*") if p.is_dir()):
-        for sweep_dir in sorted(p for p in label.iterdir() if p.is_dir()):
-            if sweep_dir.name == "ablations":
-                for ablation in sorted(p for p in sweep_dir.iterdir() if p.is_dir()):
-                    name = f"ablation:{ablation.name}"
-                    rows.append((name, "ablations", "ablation", ablation))
-                    if (ablation / "random").is_dir():
-                        rows.append((f"{name}+random", "ablations", "ablation_random", ablation))
-                continue
-            rows.append((sweep_dir.name, sweep_dir.name, "main", sweep_dir))
-            if (sweep_dir / "random").is_dir():
-                rows.append((f"{sweep_dir.name}+random", sweep_dir.name, "random", sweep_dir))
-    frame = pd.DataFrame(rows, columns=["stage", "artifact", "kind", "sweep_dir"])
-    frame["wall_s"] = [log_wall_seconds(stage_log(out / "logs", stage)) for stage in frame["stage"]]
-    return frame
-
-
-def _stage_runs(runs: pd.DataFrame, kind: str, shared_with_random: bool) -> pd.DataFrame:
-    """The runs of a stage in its sweep directory: the random control's are the
-    ``method=random`` runs of a sweep that has one, the main stage's the others."""
-    if kind in RANDOM_KINDS:
-        return runs[runs["method"] == "random"]
-    if shared_with_random:
-        return runs[runs["method"] != "random"]
-    return runs
+def _walls(jobs: pd.DataFrame, ran: pd.DataFrame) -> float:
+    """The wall seconds ``jobs`` spanned: per invocation, from the first start to the last
+    end of those it ran (``ran``: every row of jobs.csv), summed."""
+    mine = ran[ran["job"].isin(set(jobs["job"])) & (ran["status"] == "done")]
+    if mine.empty:
+        return 0.0
+    spans = mine.groupby("attempt").agg(start=("start_s", "min"), end=("end_s", "max"))
+    return float((spans["end"] - spans["start"]).sum())
 
 
 def _summary(artifact: str, stage: str, runs: pd.DataFrame, wall_s: float) -> dict:
@@ -158,31 +147,39 @@ def _summary(artifact: str, stage: str, runs: pd.DataFrame, wall_s: float) -> di
     return row
 
 
+def _from_directories(out: Path) -> pd.DataFrame:
+    """The runs of a reproduction without a job table, per sweep directory (no walls)."""
+    rows = []
+    for label in sorted(p for p in (out / "sweeps").glob("*") if p.is_dir()):
+        for sweep_dir in sorted(p for p in label.iterdir() if p.is_dir()):
+            artifact = "ablations" if sweep_dir.name == "ablations" else sweep_dir.name
+            runs = run_rows(sweep_dir)
+            runs["artifact"], runs["stage"] = artifact, sweep_dir.name
+            rows.append(runs)
+    return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame()
+
+
 def timing_table(out: str | Path) -> pd.DataFrame:
     """The time table of the reproduction in ``out``: a row per stage, then a row per
     artifact over its stages (``stage`` = ``all``), then the whole (``artifact`` = ``all``)."""
     out = Path(out)
-    stages = stages_of(out)
-    if stages.empty:
-        raise ValueError(f"{out} holds no sweep of a reproduction (no {out / 'sweeps'})")
-    with_random = set(stages.loc[stages["kind"].isin(RANDOM_KINDS), "sweep_dir"].astype(str))
-    cache: dict[str, pd.DataFrame] = {}
-    rows, per_stage = [], []
-    for stage in stages.itertuples(index=False):
-        sweep_dir = str(stage.sweep_dir)
-        if sweep_dir not in cache:
-            cache[sweep_dir] = run_rows(Path(sweep_dir))
-        runs = _stage_runs(cache[sweep_dir], stage.kind, sweep_dir in with_random)
-        per_stage.append((stage.artifact, runs, float(stage.wall_s)))
-        rows.append(_summary(stage.artifact, stage.stage, runs, float(stage.wall_s)))
-    artifacts = list(dict.fromkeys(a for a, _, _ in per_stage))
-    for artifact in artifacts:
-        parts = [(r, w) for a, r, w in per_stage if a == artifact]
-        if len(parts) > 1:
-            runs = pd.concat([r for r, _ in parts], ignore_index=True)
-            rows.append(_summary(artifact, "all", runs, sum(w for _, w in parts)))
-    everything = pd.concat([r for _, r, _ in per_stage], ignore_index=True)
-    rows.append(_summary("all", "all", everything, sum(w for _, _, w in per_stage)))
+    runs = job_rows(out)
+    recorded = not runs.empty
+    if not recorded:
+        runs = _from_directories(out)
+    if runs.empty:
+        raise ValueError(f"{out} holds no run of a reproduction (no {out / 'logs' / 'jobs.csv'})")
+    ran = read_jobs(out / "logs")
+    nan = float("nan")
+    rows = []
+    for (artifact, stage), part in runs.groupby(["artifact", "stage"], sort=False):
+        rows.append(_summary(artifact, stage, part, _walls(part, ran) if recorded else nan))
+    for artifact, part in runs.groupby("artifact", sort=False):
+        if part["stage"].nunique() > 1:
+            rows.append(_summary(artifact, "all", part, _walls(part, ran) if recorded else nan))
+    attempts = read_attempts(out / "logs")
+    whole = float(attempts["wall_s"].sum()) if recorded and len(attempts) else nan
+    rows.append(_summary("all", "all", runs, whole))
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 

@@ -78,11 +78,11 @@ def _hydra_main(cfg: DictConfig) -> float:
         sys.exit(CONFIG_ERROR)
     hydra_cfg = HydraConfig.get()
     if hydra_cfg.mode != RunMode.MULTIRUN:
-        return _task(cfg)
+        return task(cfg)
     job_dir = hydra_cfg.runtime.output_dir
     clear_failure(job_dir)
     try:
-        return _task(cfg)
+        return task(cfg)
     except Exception as err:  # one job's failure is recorded; the sweep goes on
         overrides = list(hydra_cfg.overrides.task)
         if not record_failure(job_dir, overrides, err):
@@ -90,9 +90,10 @@ def _hydra_main(cfg: DictConfig) -> float:
         return float("nan")
 
 
-def _task(cfg: DictConfig) -> float:
-    """The job: the run (or the query-selection experiment) ``cfg`` describes; the final
-    iteration's cost."""
+def task(cfg: DictConfig) -> float:
+    """The job: the run (or the query-selection experiment) ``cfg`` describes, into
+    ``cfg.output_dir``; the final iteration's cost. A reproduction's workers call it with a
+    config composed as this job's ``shiv-run -m`` would (``shiv.experiments.pipeline.worker``)."""
     ensure_writable(Path(cfg.output_dir))
     if cfg.experiment == "query_selection":
         from shiv.app.query_selection.experiment import run_query_selection

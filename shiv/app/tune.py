@@ -40,7 +40,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from shiv.app.config import AUTO, AUTO_KEYS, ConfigError, register_configs
 from shiv.app.validation import validate
-from shiv.atomic import write_csv_atomic
+from shiv.atomic import write_csv_atomic, write_text_atomic
 from shiv.tuning import FLAT_LOSS, flat_loss_note, log_grid, tune_bandwidths
 
 log = logging.getLogger(__name__)
@@ -116,16 +116,55 @@ def tuning_key(cfg: DictConfig, keys: list[str]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def search(cfg: DictConfig, keys: list[str]) -> pd.DataFrame:
-    """Run the grid search for ``keys`` on the domain's trial ``tune.seed``; the table."""
-    from shiv.app.builders import build_engine, build_env, build_policy, make_selector
-    from shiv.supervisor import collect_demonstrations
+def _trial(cfg: DictConfig) -> tuple[DictConfig, Any, int]:
+    """The tuning trial's config (the run's with ``seed = tune.seed``), its domain and seed."""
+    from shiv.app.builders import build_env
 
     seed = int(cfg.tune.seed)
     trial = cfg.copy()
     with open_dict(trial):
         trial.seed = seed
-    env = build_env(trial)
+    return trial, build_env(trial), seed
+
+
+def _selector_factory(trial: DictConfig, env: Any, seed: int) -> Any:
+    """``(sigma, sigma_r) -> SHIV`` with the trial's other method parameters and engine."""
+    from shiv.app.builders import build_engine, make_selector
+
+    def selector(sigma: float, sigma_r: float) -> Any:
+        method = trial.method.copy()
+        with open_dict(method):
+            method.sigma, method.sigma_r = sigma, sigma_r
+        return make_selector(method, build_engine(trial, env), seed)
+
+    return selector
+
+
+def _demonstrations(cfg: DictConfig, env: Any) -> Any:
+    from shiv.supervisor import collect_demonstrations
+
+    return lambda s: collect_demonstrations(env, int(cfg.demo_episodes), int(cfg.demo_horizon), s)
+
+
+def _report(row: dict[str, float]) -> None:
+    log.info(
+        "  sigma %g, sigma_r %g: loss %.4g +- %.2g, %d labels",
+        row["sigma"],
+        row["sigma_r"],
+        row["loss"],
+        row["loss_se"],
+        row["labels"],
+    )
+
+
+def search(
+    cfg: DictConfig, keys: list[str], done: dict[tuple[float, float], dict] | None = None
+) -> pd.DataFrame:
+    """Run the grid search for ``keys`` on the domain's trial ``tune.seed``; the table.
+    ``done``: grid points already measured (:func:`grid_point_rows`), taken as they are."""
+    from shiv.app.builders import build_policy
+
+    trial, env, seed = _trial(cfg)
     grid = grids(cfg, keys)
     log.info(
         "tuning %s of %s on trial %d: sigma in %s, sigma_r in %s, %d iterations each",
@@ -136,44 +175,103 @@ def search(cfg: DictConfig, keys: list[str]) -> pd.DataFrame:
         grid["sigma_r"],
         cfg.tune.iterations,
     )
-
-    def selector(sigma: float, sigma_r: float) -> Any:
-        method = trial.method.copy()
-        with open_dict(method):
-            method.sigma, method.sigma_r = sigma, sigma_r
-        return make_selector(method, build_engine(trial, env), seed)
-
-    def report(row: dict[str, float]) -> None:
-        log.info(
-            "  sigma %g, sigma_r %g: loss %.4g +- %.2g, %d labels",
-            row["sigma"],
-            row["sigma_r"],
-            row["loss"],
-            row["loss_se"],
-            row["labels"],
-        )
-
     try:
         with warnings.catch_warnings():  # the flat-loss note is reported with the table
             warnings.filterwarnings("ignore", message=FLAT_LOSS)
             result = tune_bandwidths(
                 env,
                 build_policy(trial),
-                lambda s: collect_demonstrations(
-                    env, int(cfg.demo_episodes), int(cfg.demo_horizon), s
-                ),
+                _demonstrations(cfg, env),
                 grid["sigma"],
                 grid["sigma_r"],
                 horizon=int(cfg.horizon),
                 iterations=int(cfg.tune.iterations),
                 seed=seed,
                 tolerance=float(cfg.tune.tolerance),
-                make_selector=selector,
-                on_trial=report,
+                make_selector=_selector_factory(trial, env, seed),
+                on_trial=_report,
+                done=done,
             )
     finally:
         env.close()
     return result.table
+
+
+def grid_points(cfg: DictConfig) -> list[tuple[float, float]]:
+    """The (sigma, sigma_r) pairs the search of ``cfg`` measures (none if nothing is
+    ``auto``)."""
+    keys = auto_keys(cfg.method)
+    if not keys:
+        return []
+    grid = grids(cfg, keys)
+    return [(float(s), float(r)) for s in grid["sigma"] for r in grid["sigma_r"]]
+
+
+def _points_dir(cfg: DictConfig, keys: list[str]) -> Path:
+    return Path(cfg.tune.cache_dir) / f"{cfg.domain.name}-{tuning_key(cfg, keys)}-points"
+
+
+def _point_path(cfg: DictConfig, keys: list[str], sigma: float, sigma_r: float) -> Path:
+    return _points_dir(cfg, keys) / f"sigma={float(sigma)!r},sigma_r={float(sigma_r)!r}.json"
+
+
+def grid_point_rows(cfg: DictConfig, keys: list[str]) -> dict[tuple[float, float], dict]:
+    """The grid points of ``cfg``'s search already measured on their own
+    (:func:`measure_grid_point`), by (sigma, sigma_r); none without a cache."""
+    if cfg.tune.cache_dir is None:
+        return {}
+    rows = {}
+    for sigma, sigma_r in grid_points(cfg):
+        path = _point_path(cfg, keys, sigma, sigma_r)
+        try:
+            rows[(sigma, sigma_r)] = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+    return rows
+
+
+def grid_point_done(cfg: DictConfig, sigma: float, sigma_r: float) -> bool:
+    """Whether the grid point (``sigma``, ``sigma_r``) of ``cfg``'s search is measured."""
+    keys = auto_keys(cfg.method)
+    return cfg.tune.cache_dir is not None and _point_path(cfg, keys, sigma, sigma_r).is_file()
+
+
+def measure_grid_point(cfg: DictConfig, sigma: float, sigma_r: float) -> dict[str, float]:
+    """One grid point of ``cfg``'s search, measured alone and kept in ``tune.cache_dir``
+    (JSON, so its floats come back bit for bit), so that a reproduction runs the points of a
+    search side by side and the run that tunes reads them (:func:`tuned_table`). Its row is
+    the one the whole search in one process would measure (:func:`shiv.tuning.grid_point`)."""
+    from shiv.app.builders import build_policy
+    from shiv.tuning import grid_point
+
+    keys = auto_keys(cfg.method)
+    if cfg.tune.cache_dir is None or not keys:
+        raise ValueError("a grid point is measured for a search with a tuning cache only")
+    path = _point_path(cfg, keys, sigma, sigma_r)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with FileLock(str(path) + ".lock"):
+        if path.is_file():
+            return json.loads(path.read_text())
+        trial, env, seed = _trial(cfg)
+        try:
+            X0, U0 = _demonstrations(cfg, env)(seed)
+            row = grid_point(
+                env,
+                build_policy(trial),
+                X0,
+                U0,
+                sigma,
+                sigma_r,
+                horizon=int(cfg.horizon),
+                iterations=int(cfg.tune.iterations),
+                seed=seed,
+                make_selector=_selector_factory(trial, env, seed),
+            )
+        finally:
+            env.close()
+        _report(row)
+        write_text_atomic(json.dumps(row), path)
+    return row
 
 
 def tuned_table(cfg: DictConfig, keys: list[str]) -> tuple[pd.DataFrame, bool]:
@@ -188,7 +286,7 @@ def tuned_table(cfg: DictConfig, keys: list[str]) -> tuple[pd.DataFrame, bool]:
         if path.is_file():
             log.info("tuning: reusing the grid search in %s", path)
             return pd.read_csv(path), True
-        table = search(cfg, keys)
+        table = search(cfg, keys, grid_point_rows(cfg, keys))
         write_csv_atomic(table, path)
     return table, False
 

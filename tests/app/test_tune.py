@@ -245,3 +245,28 @@ def test_the_tuning_doc_example_runs(capsys, monkeypatch):
     assert float(sigma) in log_grid(3.0)
     labels, cost = re.findall(r"^labels: (\d+) final cost: ([\d.]+)$", out, flags=re.M)[0]
     assert int(labels) > 0 and math.isfinite(float(cost))
+
+
+def test_grid_points_measured_alone_give_the_whole_searchs_table(
+    compose_cfg, tmp_path, monkeypatch
+):
+    """A reproduction measures a search's grid points as jobs of their own, in any order; the
+    run that tunes then reads them: its table equals the one the search measures in one go."""
+    import shiv.tuning
+    from shiv.app.tune import auto_keys, grid_points, measure_grid_point, search, tuned_table
+
+    overrides = [*QUICK, "method.sigma=auto", "tune.sigma_grid=[1,4]", "tune.iterations=2"]
+    whole = search(compose_cfg([*overrides, "tune.cache_dir=null"]), ["sigma"])
+    cfg = compose_cfg([*overrides, f"tune.cache_dir={tmp_path / 'cache'}"])
+    points = grid_points(cfg)
+    assert points == [(1.0, 1.0), (4.0, 1.0)]
+    for sigma, sigma_r in reversed(points):
+        measure_grid_point(cfg, sigma, sigma_r)
+
+    def measured_again(*_args, **_kwargs):
+        raise AssertionError("a grid point measured alone was measured again")
+
+    monkeypatch.setattr(shiv.tuning, "grid_point", measured_again)
+    table, cached = tuned_table(cfg, auto_keys(cfg.method))
+    assert not cached
+    pd.testing.assert_frame_equal(table, whole)

@@ -52,7 +52,7 @@ def test_each_budget_sweep_runs_every_selector_at_every_budget_on_its_seeds(doma
         for j in expected
     }
     assert len(folders) == len(expected)
-    quick = plan_sweep(f"budget_{domain}", "quick", Path("/tmp/x"), "joblib", None, [])
+    quick = plan_sweep(f"budget_{domain}", "quick", Path("/tmp/x"), None, [])
     assert quick.n_runs == len(selectors) * len(BUDGETS) * QUICK_SEEDS
     assert {j["seed"] for j in quick.jobs} == {str(s) for s in range(QUICK_SEEDS)}
 
@@ -61,7 +61,7 @@ def test_the_budget_artifacts_follow_the_papers_and_have_no_random_control(tmp_p
     names = [a.name for a in ARTIFACTS]
     assert names[-3:] == ["budget_driving", "budget_grasping", "budget_needle"]
     assert all(a.kind != "equal_budget" for a in ARTIFACTS[:5])
-    plans = plan_all(list(NAMES), "quick", tmp_path, "joblib", None, [], ablations=False)
+    plans = plan_all(list(NAMES), "quick", tmp_path, None, [], ablations=False)
     assert [p.name for p in plans][-3:] == names[-3:]
     assert not any(p.name.startswith("budget_") and "+" in p.name for p in plans)
 

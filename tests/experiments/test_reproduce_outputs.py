@@ -20,7 +20,6 @@ from test_sigma_procedure import write_procedure_runs
 from shiv.app.query_selection import BUDGETS
 from shiv.experiments.artifacts import aggregate
 from shiv.experiments.measures import bootstrap_mean
-from shiv.experiments.pipeline.plan import plan_all
 from shiv.experiments.registry import NAMES
 from shiv.experiments.report.ablations import COLUMNS as COLUMNS_ABLATIONS
 from shiv.experiments.report.ablations import (
@@ -290,21 +289,6 @@ def test_every_ablation_row_is_compared_with_its_own_matched_random_control(synt
     write_ablation_table(table, written)
     again = ablation_markdown(pd.read_csv(written))
     assert again == md
-
-
-def test_an_ablations_random_control_is_skipped_when_its_runs_failed(tmp_path, monkeypatch, capsys):
-    from shiv.experiments.pipeline import driver as rep
-
-    plans = [
-        p for p in plan_all(["fig5_needle"], "quick", tmp_path, "joblib", None, []) if p.ablation
-    ]
-    plans = plans[:2]
-    assert [p.kind for p in plans] == ["ablation", "ablation_random"]
-    launched = []
-    monkeypatch.setattr(rep, "run_sweep", lambda plan, log, env: launched.append(plan.name) or 1)
-    code = rep._reproduce_locked(plans, tmp_path / "out", tmp_path, "quick", "joblib", 6, False)
-    assert code == 1 and launched == [plans[0].name]
-    assert f"{plans[1].name} skipped: the ablation's runs did not finish" in capsys.readouterr().err
 
 
 def test_bootstrap_mean_is_seeded_and_needs_two_values():

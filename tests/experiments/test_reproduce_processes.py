@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from shiv.app.run_identity import MANIFEST_FILE
@@ -49,11 +50,12 @@ def test_no_process_outlives_a_reproduction_killed_with_sigkill(tmp_path):
         sys.executable,
         "-m",
         "shiv.experiments.reproduce",
+        "--scope",
+        "paper",
         "--scale",
         "quick",
         "--only",
         "table1_sigma_sensitivity",
-        "--no-ablations",
         "--out",
         str(out),
     ]
@@ -65,7 +67,7 @@ def test_no_process_outlives_a_reproduction_killed_with_sigkill(tmp_path):
         seen |= descendants(proc.pid)
         time.sleep(0.05)
     seen |= descendants(proc.pid)
-    assert len(seen) >= 3, f"expected the sweep and its workers, saw {sorted(seen)}"
+    assert len(seen) >= 2, f"expected the pool's workers, saw {sorted(seen)}"
     groups = {os.getpgid(p) for p in seen if alive(p)}
     proc.send_signal(signal.SIGKILL)
     proc.wait()
@@ -122,36 +124,29 @@ def test_a_failed_reproduction_keeps_the_good_output_it_found(tmp_path, capsys):
     (out / "summary.csv").write_text("artifact,quantity\nfig5_needle,needle_query_reduction\n")
     (out / "REPORT.md").write_text("# a finished reproduction\n")
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    failing = ["--scale", "quick", "--only", "fig5_needle", "--no-ablations"]
-    failing += ["--launcher", "nope", "--out", str(out)]
-    code = main(failing)
-    assert code != 0
+    # Composes, but every run refuses it: each job fails in its worker.
+    failing = ["--scope", "paper", "--scale", "quick", "--only", "fig5_needle", "--seeds", "1"]
+    failing += ["--out", str(out), "eval_episodes=0"]
+    assert main(failing) == 1
     after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
     assert {k: v for k, v in after.items() if not k.startswith(".")} == before
-    assert "left as they were" in capsys.readouterr().err
-    logs = out / "logs" / "fig5_needle.log"
-    main(failing)
-    assert logs.read_text().count("=== attempt started") == 2
-
-
-def test_progress_is_logged_in_plain_lines_without_a_terminal(tmp_path, capsys):
-    from shiv.experiments.pipeline.progress import SweepProgress
-
-    sweep = tmp_path / "sweep"
-    run_dir = sweep / "seed0"
-    run_dir.mkdir(parents=True)
-    (run_dir / "results.csv").write_text("config_hash\nabc\n")
-    from shiv.app.run_identity import write_manifest
-
-    write_manifest(run_dir, "abc", 1, "iterations")
-    with SweepProgress(
-        [(sweep, 4)],
-        description="reproduce (quick)",
-        interval_s=0.02,
-        disable=True,
-        log_every_s=0.05,
-    ) as bar:
-        bar.set_stage("fig5_needle")
-        time.sleep(0.5)
     err = capsys.readouterr().err
-    assert "reproduce (quick): 1/4 runs finished (fig5_needle)" in err
+    assert "left as it was" in err and "FAILED" in err and "eval_episodes" in err
+    jobs = pd.read_csv(out / "logs" / "jobs.csv")
+    assert set(jobs["status"]) == {"failed", "skipped"}
+    assert (jobs.loc[jobs["status"] == "skipped", "kind"] == "random").all()
+    assert main(failing) == 1
+    assert list(pd.read_csv(out / "logs" / "attempts.csv")["exit_code"]) == [1, 1]
+
+
+def test_progress_is_logged_in_plain_lines_without_a_terminal(capsys):
+    from shiv.experiments.pipeline.progress import Progress
+
+    with Progress(
+        4, description="reproduce (paper, quick)", disable=True, log_every_s=0.0001
+    ) as bar:
+        time.sleep(0.01)
+        bar.settle(ran=True, running=["fig5_needle"])
+    err = capsys.readouterr().err
+    assert "reproduce (paper, quick): 1/4 jobs settled (running fig5_needle)" in err
+    assert "min left" in err

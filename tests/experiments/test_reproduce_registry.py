@@ -18,7 +18,7 @@ from shiv.experiments.report.summary import build_summary
 
 
 def test_the_registry_drives_the_plan(tmp_path, monkeypatch):
-    plans = plan_all(list(NAMES), "quick", tmp_path, "joblib", None, [], ablations=False)
+    plans = plan_all(list(NAMES), "quick", tmp_path, None, [], ablations=False)
     expected = []
     for entry in ARTIFACTS:
         expected.append(entry.name)
@@ -31,19 +31,19 @@ def test_the_registry_drives_the_plan(tmp_path, monkeypatch):
     monkeypatch.setitem(registry.BY_NAME, extra.name, extra)
     monkeypatch.setattr(registry, "compose_sweep", lambda name: compose_sweep("fig5_needle"))
     monkeypatch.setattr("shiv.experiments.pipeline.plan.compose_sweep", registry.compose_sweep)
-    more = plan_all([extra.name], "quick", tmp_path, "joblib", None, [], ablations=False)
+    more = plan_all([extra.name], "quick", tmp_path, None, [], ablations=False)
     assert [p.name for p in more] == [extra.name, f"{extra.name}+random"]
 
 
 def test_a_range_seed_sweep_composes_to_its_job_list(tmp_path):
-    plan = plan_sweep("table1_sigma_sensitivity", "quick", tmp_path, "joblib", 2, [])
+    plan = plan_sweep("table1_sigma_sensitivity", "quick", tmp_path, 2, [])
     sigmas = ["1", "5", "10", "25", "50", "150", "200", "250", "350"]
     assert plan.jobs == [{"method.sigma": s, "seed": str(i)} for s in sigmas for i in (0, 1)]
     assert plan.n_runs == 18
     assert "hydra.sweeper.params.seed='range(0,2)'" in plan.overrides
-    paper = plan_sweep("fig6_query_selection", "paper", tmp_path, "joblib", None, [])
+    paper = plan_sweep("fig6_query_selection", "paper", tmp_path, None, [])
     assert paper.jobs == [{"seed": str(s)} for s in range(1000, 1050)]
-    quick = plan_sweep("fig3_driving", "quick", tmp_path, "joblib", None, [])
+    quick = plan_sweep("fig3_driving", "quick", tmp_path, None, [])
     assert quick.jobs == [
         {"method": m, "seed": str(s)} for m in ("dagger", "shiv") for s in range(QUICK_SEEDS)
     ]

@@ -1,12 +1,10 @@
 """An interrupted reproduction resumes: a killed reproduction recomputes no finished run
 and writes the same artifacts as an uninterrupted one (the real pipeline on the smallest
 sweep: needle, quick, one seed; the slow variant kills a parallel sweep of four runs); the
-progress bar counts only this reproduction's runs; stage times survive every attempt."""
+progress bar's estimate rests on this reproduction's runs; every attempt's time is kept."""
 
 from __future__ import annotations
 
-import contextlib
-import os
 import signal
 import subprocess
 import sys
@@ -15,12 +13,11 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from synthetic_runs import write_run
 
 from shiv.app.run_identity import MANIFEST_FILE
 from shiv.experiments.pipeline.driver import main
 from shiv.experiments.pipeline.plan import plan_all
-from shiv.experiments.pipeline.stages import CUT
+from shiv.experiments.pipeline.records import CUT
 
 ARTIFACT_FILES = [
     "fig5_needle.csv",
@@ -55,23 +52,32 @@ def children(pid: int) -> list[int]:
     return [int(c) for c in path.read_text().split()] if path.exists() else []
 
 
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().split()[2]
+    except OSError:
+        return False
+    return state != "Z"
+
+
 def kill_after_first_run(command: list[str], out: Path) -> dict[Path, tuple[int, int]]:
-    """Start ``command``; once a run has finished, kill -9 it and every sweep process.
+    """Start ``command``; once a run has finished, kill -9 the reproduction alone (its
+    workers must die with it).
 
     Returns the runs finished at the kill (a results.csv whose manifest is not yet written
     belongs to a run that did not finish, and is rightly recomputed)."""
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 240
     while not list(out.rglob(MANIFEST_FILE)) and time.monotonic() < deadline:
-        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        assert proc.poll() is None, "the reproduction ended before it could be interrupted"
         time.sleep(0.05)
-    sweep_groups = children(proc.pid)
+    workers = children(proc.pid)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    for group in sweep_groups:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(group, signal.SIGKILL)
-    time.sleep(0.5)
+    deadline = time.monotonic() + 10
+    while any(alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [w for w in workers if alive(w)], "a worker outlived its reproduction"
     return run_stats(out / "sweeps", finished_only=True)
 
 
@@ -91,37 +97,28 @@ def resume_equals_uninterrupted(tmp_path: Path, args: list[str], n_runs: int) ->
     assert artifact_bytes(out) == artifact_bytes(reference)
     summary = pd.read_csv(out / "summary.csv")
     assert (summary["scale"] == "quick").all()
-    stages = pd.read_csv(out / "logs" / "stages.csv")
-    cut = stages[stages["exit_code"] == CUT]
+    attempts = pd.read_csv(out / "logs" / "attempts.csv")
+    cut = attempts[attempts["exit_code"] == CUT]
     assert len(cut) == 1 and cut["wall_s"].iloc[0] > 0, "the killed attempt's time was lost"
-    assert stages["exit_code"].notna().all()
+    assert attempts["exit_code"].notna().all()
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
 def test_killed_reproduction_resumes_without_recomputing(tmp_path):
     """Needle DAgger, SHIV and SHIV's random control one after the other; kill -9
     everything after the first."""
-    args = [
-        "--scale",
-        "quick",
-        "--only",
-        "fig5_needle",
-        "--seeds",
-        "1",
-        "--no-ablations",
-        "hydra.launcher.n_jobs=1",
-    ]
-    resume_equals_uninterrupted(tmp_path, args, n_runs=3)
+    args = ["--scope", "paper", "--scale", "quick", "--only", "fig5_needle", "--seeds", "1"]
+    resume_equals_uninterrupted(tmp_path, [*args, "--jobs", "1"], n_runs=3)
 
 
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
 def test_hard_kill_of_a_parallel_sweep_then_resume(tmp_path):
-    """Six needle runs (two seeds of DAgger, SHIV, random) on every core; kill -9 everything
-    once the first has finished."""
+    """Six needle runs (two seeds of DAgger, SHIV, random) on two workers; kill -9 the
+    reproduction once the first has finished."""
     resume_equals_uninterrupted(
         tmp_path,
-        ["--scale", "quick", "--only", "fig5_needle", "--seeds", "2", "--no-ablations"],
+        ["--scope", "paper", "--scale", "quick", "--only", "fig5_needle", "--seeds", "2"],
         n_runs=6,
     )
 
@@ -146,29 +143,20 @@ def test_an_unreached_headline_threshold_has_no_interval_in_the_summary(tmp_path
     assert all(row[k] != row[k] for k in ("ours", "ci_low", "ci_high"))
 
 
-def test_progress_counts_only_runs_finished_or_reused_by_this_reproduction(tmp_path):
-    import os
+def test_the_time_left_rests_on_the_jobs_this_reproduction_ran(monkeypatch):
+    from shiv.experiments.pipeline import progress as progress_module
 
-    from shiv.app.run_identity import mark_reused
-    from shiv.experiments.pipeline.progress import count_finished
-
-    sweep = tmp_path / "sweep"
-    stale, reused, fresh = (sweep / name for name in ("stale", "reused", "fresh"))
-    for run_dir in (stale, reused, fresh):
-        write_run(run_dir, [{"config_hash": "abc"}])
-        os.utime(run_dir / "results.csv", (1_000_000, 1_000_000))
-    unfinished = sweep / "killed"
-    unfinished.mkdir()
-    (unfinished / "results.csv").write_text("config_hash\nabc\n")  # no manifest
-    (tmp_path / "stamp").write_text("")
-    since = (tmp_path / "stamp").stat().st_mtime
-    dirs = [(sweep, 4)]
-    assert count_finished(dirs) == 3
-    assert count_finished(dirs, since) == 0
-    mark_reused(reused, "abc")
-    write_run(fresh, [{"config_hash": "def"}])
-    assert count_finished(dirs, since) == 2
-    assert count_finished([(sweep, 1)], since) == 1
+    clock = [100.0]
+    monkeypatch.setattr(progress_module.time, "monotonic", lambda: clock[0])
+    with progress_module.Progress(10, disable=True, log_every_s=0) as bar:
+        assert bar.eta_s() is None
+        for _ in range(4):  # found finished: no time spent, no pace to judge by
+            bar.settle(ran=False, running=[])
+        assert bar.eta_s() is None
+        clock[0] += 60.0
+        bar.settle(ran=True, running=["fig3_driving"])
+        assert bar.settled == 5 and bar.ran == 1
+        assert bar.eta_s() == pytest.approx(60.0 * 5)
 
 
 def test_reusing_a_finished_run_leaves_its_results_untouched_and_marks_it(tmp_path):
@@ -192,66 +180,64 @@ def test_reusing_a_finished_run_leaves_its_results_untouched_and_marks_it(tmp_pa
     assert again["cost"].tolist() == first["cost"].tolist()
 
 
-def test_a_resumed_reproduction_keeps_the_stage_times_of_earlier_invocations(tmp_path, monkeypatch):
-    """An interrupted stage records the time it ran, and the next invocation adds its rows to
-    the earlier ones, so the time table counts every attempt (``logs/stages.csv``)."""
+class Interrupting:
+    """An executor whose jobs never finish: the reproduction is interrupted (``stop``)."""
+
+    free = 1
+
+    def __init__(self, stop: type[BaseException]) -> None:
+        self.stop = stop
+
+    def submit(self, payload: dict) -> None:
+        pass
+
+    def next_outcome(self, timeout: float) -> dict | None:
+        raise self.stop
+
+    def close(self, kill: bool = False) -> None:
+        pass
+
+
+def test_a_resumed_reproduction_keeps_the_times_of_earlier_invocations(tmp_path, monkeypatch):
+    """An interrupted invocation records its end (exit 130) and the next one adds its row,
+    so the time table counts every attempt (``logs/attempts.csv``)."""
     from shiv.experiments.pipeline import driver as rep
-    from shiv.experiments.pipeline.stages import STAGES_FILE
 
-    plans = [
-        p for p in plan_all(["fig5_needle"], "quick", tmp_path, "joblib", None, []) if p.ablation
-    ][:2]
+    plans = plan_all(["fig5_needle"], "quick", tmp_path / "out" / "sweeps", 1, [])
     out = tmp_path / "out"
-
-    def interrupted(plan, log, env):
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(rep, "run_sweep", interrupted)
-    assert rep._reproduce_locked(plans, out, tmp_path, "quick", "joblib", 6, False) == 130
-    first = pd.read_csv(out / "logs" / STAGES_FILE)
-    assert list(first["stage"]) == [plans[0].name] and list(first["exit_code"]) == [130]
-    monkeypatch.setattr(rep, "run_sweep", lambda plan, log, env: 1)
-    rep._reproduce_locked(plans, out, tmp_path, "quick", "joblib", 6, False)
-    both = pd.read_csv(out / "logs" / STAGES_FILE)
-    assert list(both["stage"]) == [plans[0].name, plans[0].name]
-    assert list(both["exit_code"]) == [130, 1]
+    monkeypatch.setattr(rep, "executor", lambda launcher, workers: Interrupting(KeyboardInterrupt))
+    assert rep._reproduce_locked(plans, out, "quick", "paper", "pool", 1, False) == 130
+    first = pd.read_csv(out / "logs" / "attempts.csv")
+    assert list(first["exit_code"]) == [130] and first["wall_s"].iloc[0] > 0
+    assert rep._reproduce_locked(plans, out, "quick", "paper", "pool", 1, False) == 130
+    both = pd.read_csv(out / "logs" / "attempts.csv")
+    assert list(both["attempt"]) == [1, 2] and list(both["exit_code"]) == [130, 130]
 
 
-def test_a_stage_cut_without_a_word_is_timed_from_its_log_on_resuming(tmp_path, monkeypatch):
-    """A stage's line is written open before it launches; if its process dies unrecorded
-    (kill -9, the machine stops), the next invocation closes that line with the wall time of
-    the stage's log (its attempt's start line to its last write) and exit code CUT."""
-    import os
-    from datetime import datetime
-
+def test_an_attempt_cut_without_a_word_is_closed_on_resuming(tmp_path, monkeypatch):
+    """An invocation's row is written open when it starts; if its process dies unrecorded
+    (kill -9, the machine stops), the next invocation closes that row with exit code CUT and
+    the wall time to the end of the last job it settled."""
     from shiv.experiments.pipeline import driver as rep
-    from shiv.experiments.pipeline.stages import STAGES_FILE
-    from shiv.experiments.pipeline.timing import timing_table
-
-    plans = [
-        p for p in plan_all(["fig5_needle"], "quick", tmp_path, "joblib", None, []) if p.ablation
-    ][:1]
-    out = tmp_path / "out"
-    started = datetime(2026, 12, 24, 10, 0, 0)
+    from shiv.experiments.pipeline.records import JobRecord, Records
 
     class Killed(BaseException):
         """Stands for the end of the process: nothing after it runs."""
 
-    def killed(plan, log, env):
-        open_line = pd.read_csv(out / "logs" / STAGES_FILE)
-        assert list(open_line["stage"]) == [plan.name] and open_line["exit_code"].isna().all()
-        log.write_text(f"=== attempt started {started:%Y-%m-%d %H:%M:%S} (reproduction pid 1)\n")
-        os.utime(log, (started.timestamp() + 42, started.timestamp() + 42))
-        raise Killed
-
-    monkeypatch.setattr(rep, "run_sweep", killed)
+    plans = plan_all(["fig5_needle"], "quick", tmp_path / "out" / "sweeps", 1, [])
+    out = tmp_path / "out"
+    monkeypatch.setattr(rep, "executor", lambda launcher, workers: Interrupting(Killed))
     with pytest.raises(Killed):
-        rep._reproduce_locked(plans, out, tmp_path, "quick", "joblib", 3, False)
-    monkeypatch.setattr(rep, "run_sweep", lambda plan, log, env: 1)
-    rep._reproduce_locked(plans, out, tmp_path, "quick", "joblib", 3, False)
-    rows = pd.read_csv(out / "logs" / STAGES_FILE)
-    assert list(rows["stage"]) == [plans[0].name] * 2
-    assert list(rows["exit_code"]) == [CUT, 1]
+        rep._reproduce_locked(plans, out, "quick", "paper", "pool", 1, False)
+    records = Records(out / "logs")
+    open_row = pd.read_csv(out / "logs" / "attempts.csv")
+    assert open_row["exit_code"].isna().all()
+    records.attempt = 1
+    records.add_job(
+        JobRecord(1, "j", "s", "fig5_needle", "main", "", "", "", 1.0, 42.0, 41.0, False, "done")
+    )
+    monkeypatch.setattr(rep, "executor", lambda launcher, workers: Interrupting(KeyboardInterrupt))
+    rep._reproduce_locked(plans, out, "quick", "paper", "pool", 1, False)
+    rows = pd.read_csv(out / "logs" / "attempts.csv")
+    assert list(rows["exit_code"]) == [CUT, 130]
     assert rows["wall_s"].iloc[0] == 42.0
-    stage = timing_table(out).query("stage == @plans[0].name")
-    assert float(stage["wall_s"].iloc[0]) == pytest.approx(42.0 + rows["wall_s"].iloc[1])

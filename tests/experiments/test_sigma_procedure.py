@@ -44,7 +44,7 @@ def test_the_sweep_runs_each_domain_once_on_a_development_seed(tmp_path):
     assert spec.params == {"domain": "driving,grasping,needle", "seed": "5000"}
     assert spec.subdir == "${domain.name}/seed${seed}" and spec.aggregates
     for scale in ("quick", "paper"):
-        plan = plan_sweep("sigma_procedure", scale, tmp_path, "joblib", None, [])
+        plan = plan_sweep("sigma_procedure", scale, tmp_path, None, [])
         assert plan.jobs == [{"domain": d, "seed": "5000"} for d in PAPER]
         assert plan.sweep_dir == (tmp_path / scale / "sigma_procedure").resolve()
 
