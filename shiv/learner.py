@@ -39,7 +39,7 @@ from shiv.evaluation import audit, evaluate, evaluation_measures
 from shiv.params import InvalidParameterError, check_int, check_real
 from shiv.policies.losses import surrogate_loss
 from shiv.rollout import Trajectory, policy_controller, rollout
-from shiv.rounds import STORAGE_DTYPES, LearningRounds, check_budget
+from shiv.rounds import STORAGE_DTYPES, LearningRounds, check_budget, check_budget_labels
 from shiv.seeding import derive_seed
 from shiv.selectors.base import Selector
 from shiv.supervisor import LabelRequest, Supervisor, stack_controls
@@ -149,6 +149,13 @@ class OnlineLearner:
         ties broken by ``derive_seed(seed, "budget", k)`` (:meth:`LearningRounds.flag`);
         picked states the selector's own rule would not flag count under the flag reason
         ``"budget"`` (:func:`shiv.rounds.reported_reasons`). The selector needs ``score``.
+    budget_labels : int >= 1 or None
+        Instead of ``budget``: every online iteration asks the ``min(n, T)``
+        highest-``score`` states of its T-state roll-out, ties broken as for ``budget``, so
+        every selector asks exactly n labels per iteration also where episodes end early
+        (at "5 % of each roll-out", roll-outs of different lengths ask different numbers).
+        Random at n labels: :class:`shiv.selectors.RandomQuery` (any ``rate``: its score is
+        a random order) under ``budget_labels=n``.
     audit : bool, default False
         Also label every state of each labelled iteration's roll-out with the env's scripted
         supervisor, for the record only (never added to D, never counted as a query; its
@@ -196,6 +203,7 @@ class OnlineLearner:
         d_dtype: str = "float64",
         keep_trajectories: bool = True,
         budget: float | None = None,
+        budget_labels: int | None = None,
         audit: bool = False,
         eval_episodes: int = 0,
         eval_horizon: int | None = None,
@@ -215,6 +223,7 @@ class OnlineLearner:
         self.d_dtype = d_dtype
         self.keep_trajectories = keep_trajectories
         self.budget = budget
+        self.budget_labels = budget_labels
         self.audit = audit
         self.eval_episodes = eval_episodes
         self.eval_horizon = eval_horizon
@@ -448,7 +457,10 @@ class OnlineLearner:
             rounds.fit_selector()
         with clock("selector_score"), interrupts_deferred(self):
             picked = rounds.flag(
-                trajectory.features, self.budget, derive_seed(self.seed, "budget", result.iteration)
+                trajectory.features,
+                self.budget,
+                derive_seed(self.seed, "budget", result.iteration),
+                budget_labels=self.budget_labels,
             )
         result.query_rate = picked.size / len(trajectory)
         result.n_queried = int(picked.size)
@@ -504,6 +516,8 @@ class OnlineLearner:
             identity(self.selector),
             type(self.env).__qualname__,
         )
+        if self.budget_labels is not None:  # only when set, so older checkpoints still match
+            settings += (("budget_labels", self.budget_labels),)
         text = repr(settings) + digest(np.asarray(X0)) + digest(np.asarray(U0))
         return hashlib.sha256(text.encode()).hexdigest()
 
@@ -523,6 +537,7 @@ class OnlineLearner:
         check_env(self.env)
         check_selector(self.selector)
         check_budget(self.budget, self.selector)
+        check_budget_labels(self.budget_labels, self.selector, self.budget)
         check_policy_fits_controls(self.estimator, self.env)
 
 

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from shiv.params import check_real
+from shiv.params import check_int, check_real
 from shiv.policies import fit_policy
 
 if TYPE_CHECKING:
@@ -116,9 +116,19 @@ BUDGET_REASON = "budget"
 
 def reported_reasons(selector: Any, budget: float | None = None) -> tuple[str, ...]:
     """The flag reasons a round reports (``reasons_``): the selector's, plus
-    :data:`BUDGET_REASON` under a budget."""
+    :data:`BUDGET_REASON` under a budget (``budget``: a share, a number of labels, or None
+    for the selector's own rule)."""
     own = tuple(getattr(selector, "flag_reasons", ("risky",)))
     return own if budget is None else (*own, BUDGET_REASON)
+
+
+def _check_ranks(selector: Any, what: str) -> None:
+    """One line if ``selector`` has no ``score`` to rank the roll-out's states by."""
+    if not callable(getattr(selector, "score", None)):
+        raise TypeError(
+            f"{what} needs a selector with score(X) (higher = riskier) to rank the roll-out's "
+            f"states; {type(selector).__name__} has none"
+        )
 
 
 def check_budget(budget: Any, selector: Any) -> float | None:
@@ -126,12 +136,32 @@ def check_budget(budget: Any, selector: Any) -> float | None:
     if budget is None:
         return None
     budget = check_real(budget, "budget", low=0.0, high=1.0, closed="right")
-    if not callable(getattr(selector, "score", None)):
-        raise TypeError(
-            f"budget={budget:g} needs a selector with score(X) (higher = riskier) to rank "
-            f"the roll-out's states; {type(selector).__name__} has none"
-        )
+    _check_ranks(selector, f"budget={budget:g}")
     return budget
+
+
+def check_budget_labels(budget_labels: Any, selector: Any, budget: Any = None) -> int | None:
+    """``budget_labels`` as an int >= 1 (or None); one line if the selector cannot rank, or
+    if a share ``budget`` is given as well (a round asks one or the other)."""
+    if budget_labels is None:
+        return None
+    if budget is not None:
+        raise ValueError(
+            f"budget={budget!r} and budget_labels={budget_labels!r}: give one, a share of each "
+            "roll-out (budget) or a number of labels per iteration (budget_labels)"
+        )
+    budget_labels = check_int(budget_labels, "budget_labels", low=1)
+    _check_ranks(selector, f"budget_labels={budget_labels}")
+    return budget_labels
+
+
+def budget_size(n_states: int, budget: float | None, budget_labels: int | None) -> int:
+    """How many of a roll-out's ``n_states`` states a budget asks: round(b x T) for a share
+    b (round half to even, as :class:`shiv.selectors.RandomQuery`'s ``rate``), min(n, T) for
+    n labels per iteration."""
+    if budget_labels is not None:
+        return min(int(budget_labels), int(n_states))
+    return int(round(float(budget) * n_states))
 
 
 def top_scores(scores: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -220,13 +250,18 @@ class LearningRounds:
         return self.policy_
 
     def select(
-        self, states: np.ndarray, budget: float | None = None, random_state: Any = None
+        self,
+        states: np.ndarray,
+        budget: float | None = None,
+        random_state: Any = None,
+        *,
+        budget_labels: int | None = None,
     ) -> np.ndarray:
         """Step 2: fit the selector on D with the current policy and return the indices of
         ``states`` (a roll-out, in order) it calls risky, i.e. the ones to label (see
-        :meth:`flag` for ``budget``)."""
+        :meth:`flag` for ``budget`` and ``budget_labels``)."""
         self.fit_selector()
-        return self.flag(states, budget, random_state)
+        return self.flag(states, budget, random_state, budget_labels=budget_labels)
 
     def fit_selector(self) -> Selector:
         """Fit the selector on the current D and policy (the first half of :meth:`select`)."""
@@ -237,26 +272,35 @@ class LearningRounds:
         return self.selector
 
     def flag(
-        self, states: np.ndarray, budget: float | None = None, random_state: Any = None
+        self,
+        states: np.ndarray,
+        budget: float | None = None,
+        random_state: Any = None,
+        *,
+        budget_labels: int | None = None,
     ) -> np.ndarray:
         """Indices of ``states`` to label, from the fitted selector (the second half).
 
         ``budget=None``: the states the selector's own rule flags. ``budget=b`` in (0, 1]:
         the ``round(b x T)`` highest-scoring of the T states (``selector.score``; round half
         to even, as :class:`shiv.selectors.RandomQuery`'s ``rate``), ties broken by a random
-        order from ``random_state`` (an int seed or a Generator). ``reasons_`` then keeps
-        each picked state under the reason the selector's own rule gives it, and picked
-        states that rule would not flag under :data:`BUDGET_REASON`, so the reasons stay
-        mutually exclusive and their union is exactly the states picked.
+        order from ``random_state`` (an int seed or a Generator). ``budget_labels=n`` (an
+        int >= 1, instead of ``budget``): the ``min(n, T)`` highest-scoring, ties broken the
+        same way, so every selector asks the same number of labels per round also where
+        episodes end early and roll-outs differ in length. ``reasons_`` then keeps each
+        picked state under the reason the selector's own rule gives it, and picked states
+        that rule would not flag under :data:`BUDGET_REASON`, so the reasons stay mutually
+        exclusive and their union is exactly the states picked.
         """
         states = np.asarray(states, dtype=np.float64)
         reasons = {k: np.asarray(m, dtype=bool) for k, m in explain(self.selector, states).items()}
         flagged = np.logical_or.reduce(list(reasons.values()))
+        budget_labels = check_budget_labels(budget_labels, self.selector, budget)
         budget = check_budget(budget, self.selector)
-        if budget is None:
+        if budget is None and budget_labels is None:
             self.reasons_ = reasons
             return np.flatnonzero(flagged)
-        n = int(round(budget * len(states)))
+        n = budget_size(len(states), budget, budget_labels)
         scores = np.asarray(self.selector.score(states))
         if scores.shape != (len(states),):
             raise ValueError(

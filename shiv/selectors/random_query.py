@@ -51,7 +51,11 @@ class RandomQuery(QuerySelector):
 
     The risk score is the iteration's own draw: the flagged states score in (0, 1], the
     others in (-1, 0], each ordered at random, so the top ``n_to_flag`` scores are the
-    flagged states and ``is_risky(X) == (score(X) > 0)``.
+    flagged states and ``is_risky(X) == (score(X) > 0)``. The top n scores, for any n, are
+    therefore n states drawn uniformly at random: under the learner's ``budget_labels=n``
+    (n labels per iteration, :class:`shiv.learner.OnlineLearner`) a RandomQuery asks
+    min(n, T) random states whatever its own size; ``rate=1.0`` makes its flag reason
+    ``random`` cover every state it asks.
     """
 
     flag_reasons = ("random",)
