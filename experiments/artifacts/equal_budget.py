@@ -263,18 +263,41 @@ def against_random(
 DODGE = 0.45
 
 
+#: What the budget axis counts: a share of each roll-out (drawn in percent), or a number of
+#: labels per iteration (``shiv.compare(..., budget_labels=n)``, drawn as it is).
+BUDGET_AXES = {
+    "share": "budget: % of each roll-out's states asked",
+    "labels": "budget: states asked per iteration",
+}
+
+
 def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) -> Path:
-    """Two panels against the budget (% of each roll-out asked): the final policy's
-    normalised performance and its mean over the online iterations, one line per selector
-    with its 95 % interval as error bars, random dashed black with a grey band as the
-    reference. Drawn from the points CSV;
-    where normalised performance is undefined, the raw mean cost without bands, and the
-    title says why."""
-    points = pd.read_csv(points_csv)
+    """:func:`equal_budget_figure` of the points CSV, saved as ``png_path``; below paper
+    scale its footer says the figure is a smoke test."""
+    figure = equal_budget_figure(pd.read_csv(points_csv), title, note=scale_note(scale))
+    return save_figure_atomic(figure, png_path)
+
+
+def equal_budget_figure(
+    points: pd.DataFrame, title: str, note: str = "", budget_axis: str = "share"
+) -> Figure:
+    """Two panels against the budget (``budget_axis``: :data:`BUDGET_AXES`): the final
+    policy's normalised performance and its mean over the online iterations, one line per
+    selector with its 95 % interval as error bars, random dashed black with a grey band as
+    the reference. Drawn from the points (:func:`budget_points`, or its CSV); where
+    normalised performance is undefined, the raw mean cost without bands, and the title says
+    why. ``note``: a last line for the footer."""
+    if budget_axis not in BUDGET_AXES:
+        raise ValueError(f"budget_axis={budget_axis!r}: one of {tuple(BUDGET_AXES)}")
     fig = Figure(figsize=(11, 4.6))
     axes = fig.subplots(1, 2, sharey=True)
     defined = points["mean"].notna().any() if not points.empty else False
     budgets = sorted(points["budget"].unique()) if not points.empty else []
+    # Percent for a share; a number of labels is drawn as it is, its selectors dodged by the
+    # same share of the budgets' spacing as 0.45 points are of 5, 15 and 40 % (10 apart).
+    scale_x = 100.0 if budget_axis == "share" else 1.0
+    gaps = np.diff(budgets) if len(budgets) > 1 else np.array(budgets or [1.0], dtype=float)
+    dodge = DODGE if budget_axis == "share" else DODGE / 10 * float(np.min(gaps))
     for ax, (measure, panel_title) in zip(axes, PANELS.items(), strict=True):
         panel = points[points["measure"] == measure]
         names = ordered(panel["selector"].unique()) if not panel.empty else []
@@ -283,8 +306,8 @@ def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) 
             line = panel[panel["selector"] == selector].sort_values("budget")
             reference = selector == REFERENCE
             # Selectors side by side around each budget, so nine error bars stay apart.
-            shift = 0.0 if reference else DODGE * (others.index(selector) - (len(others) - 1) / 2)
-            x = 100 * line["budget"] + shift
+            shift = 0.0 if reference else dodge * (others.index(selector) - (len(others) - 1) / 2)
+            x = scale_x * line["budget"] + shift
             look = LOOKS.get(selector)
             colour = look.colour if look else "0.5"
             y = line["mean"] if defined else line["cost_mean"]
@@ -309,8 +332,8 @@ def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) 
                 ax.errorbar(
                     x, y, yerr=[below, above], fmt="none", ecolor=colour, elinewidth=0.9, capsize=2
                 )
-        ax.set_xticks([100 * b for b in budgets])
-        ax.set_xlabel("budget: % of each roll-out's states asked")
+        ax.set_xticks([scale_x * b for b in budgets])
+        ax.set_xlabel(BUDGET_AXES[budget_axis])
         ax.set_title(panel_title, fontsize=10)
         if defined:
             ax.axhline(1.0, color="0.4", ls=":", lw=1)
@@ -335,11 +358,11 @@ def plot_equal_budget(points_csv: Path, png_path: Path, title: str, scale: str) 
         else f"lines: mean over {n} seeds; random (dashed black) asks as many states, chosen "
         "at random"
     )
-    if note := scale_note(scale):
+    if note:
         footer += f"\n{note}"
     fig.text(0.01, -0.02, footer, fontsize=7, va="top", ha="left", color="0.3")
     fig.subplots_adjust(right=0.8, wspace=0.08)
-    return save_figure_atomic(fig, png_path)
+    return fig
 
 
 def make_equal_budget(
@@ -506,6 +529,7 @@ __all__ = [
     "against_random",
     "budget_curves",
     "budget_points",
+    "equal_budget_figure",
     "make_equal_budget",
     "plot_equal_budget",
     "quantity_name",
