@@ -2,6 +2,11 @@
 
 The public API, for a loop of your own (docs/library.md, "Use SHIV in your own loop"):
 
+- :func:`compare` runs every selector beside random at equal budgets on your task and
+  returns the runs, a table with intervals and the reproduction's equal-budget figure
+  (:class:`Comparison`); it lives in the reproduction layer
+  (:mod:`shiv.experiments.api.comparison`), whose measures and figure it uses, and loads it
+  on first use.
 - :class:`OnlineLearner` runs the whole online loop (paper Algorithm 1 with a selector);
   :class:`LearningRounds` gives the same loop one round at a time, for an outside driver.
 - Selectors (paper Sec. IV, VI-B): :class:`SHIV`, :class:`AskAlways` (DAgger),
@@ -18,7 +23,9 @@ The public API, for a loop of your own (docs/library.md, "Use SHIV in your own l
 
 Importing the library changes nothing global: the application's entry points (``shiv-run``,
 the reproduction) apply :func:`shiv.app.memory.prefer_small_pages` themselves. The Hydra
-application lives in :mod:`shiv.app`; nothing here imports it.
+application lives in :mod:`shiv.app`; the library's modules never import it, and this facade
+reaches it (and the reproduction layer) only through :func:`compare`, when that is first used
+(``tests/test_structure.py``: the facade is the top layer, and no module imports it).
 """
 
 from __future__ import annotations
@@ -58,6 +65,8 @@ _PUBLIC = {
     "LabelRequest": "shiv.supervisor",
     "Supervisor": "shiv.supervisor",
     "collect_demonstrations": "shiv.supervisor",
+    "Comparison": "shiv.experiments.api.comparison",
+    "compare": "shiv.experiments.api.comparison",
 }
 
 
@@ -96,6 +105,7 @@ def __dir__() -> list[str]:
 if TYPE_CHECKING:
     from shiv.domains.base import ShivEnv
     from shiv.evaluation import Evaluation, evaluate, supervisor_evaluation
+    from shiv.experiments.api.comparison import Comparison, compare
     from shiv.kernels import KernelEngine
     from shiv.learner import IterationResult, OnlineLearner
     from shiv.notices import ShivWarning
@@ -123,6 +133,7 @@ __all__ = [
     "MMD",
     "SHIV",
     "AskAlways",
+    "Comparison",
     "Confidence",
     "EnsembleVariance",
     "IterationResult",
@@ -142,6 +153,7 @@ __all__ = [
     "Trajectory",
     "Evaluation",
     "collect_demonstrations",
+    "compare",
     "derive_seed",
     "evaluate",
     "rollout",

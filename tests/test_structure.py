@@ -10,6 +10,13 @@ names is.
 
 The layers, lowest first, are a rule on the module's place, not a list of modules:
 :data:`LAYERS`. A module may import its own layer's modules and lower ones only.
+
+The package ``shiv`` itself (``shiv/__init__.py``) is the public facade: the top layer. It
+may name every layer (``shiv.compare`` lives in the reproduction layer, which its lazy
+``__getattr__`` loads on first use; its ``TYPE_CHECKING`` imports make that edge visible
+here), and no module may import it: a library module that did (``from shiv import compare``)
+would reach the application and the reproduction layer through it, which this rule catches
+as an upward import. A module imports the module that defines a name instead.
 """
 
 from __future__ import annotations
@@ -24,11 +31,12 @@ from pathlib import Path
 
 import pytest
 
-#: The layers, lowest first: the library (every ``shiv`` module outside the two below), the
+#: The layers, lowest first: the library (every ``shiv`` module outside the others), the
 #: Hydra application, then the reproduction layer's core modules (at the top of
-#: ``experiments/``), its figure kinds, its report and its pipeline, and last the commands a
-#: user types (``python -m shiv.experiments.<command>``: top-level modules with a
-#: ``__main__`` guard).
+#: ``experiments/``), its figure kinds, its report and its pipeline, its calls for library
+#: users (``experiments/api/``: ``shiv.compare``, which runs and aggregates in one process),
+#: the commands a user types (``python -m shiv.experiments.<command>``: top-level modules
+#: with a ``__main__`` guard), and last the public facade, the package ``shiv`` itself.
 LAYERS = (
     "library",
     "app",
@@ -36,9 +44,13 @@ LAYERS = (
     "experiments.artifacts",
     "experiments.report",
     "experiments.pipeline",
+    "experiments.api",
     "experiments commands",
+    "facade",
 )
-ROOMS = ("artifacts", "report", "pipeline")
+ROOMS = ("artifacts", "report", "pipeline", "api")
+#: The module that is the facade layer: ``shiv/__init__.py``.
+FACADE = "shiv"
 
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,6 +89,8 @@ def is_command(path: Path) -> bool:
 
 def layer_of(name: str, path: Path) -> str:
     """The layer of module ``name`` (source ``path``), by where it lies."""
+    if name == FACADE:
+        return "facade"
     parts = name.split(".")
     if parts[1:2] == ["app"] or parts[1:2] == ["conf"]:
         return "app"
@@ -247,9 +261,30 @@ def test_an_upward_import_is_found(house):
     ]
 
 
+def test_the_facade_reaches_the_reproduction_layer_and_nothing_imports_it(house):
+    names, graph = house
+    assert layer_of(FACADE, names[FACADE]) == "facade"
+    assert "shiv.experiments.api.comparison" in graph[FACADE]
+    importers = sorted(n for n, targets in graph.items() if FACADE in targets)
+    assert importers == [], f"modules importing the facade {FACADE}: {importers}"
+
+
+def test_an_import_of_the_facade_or_of_the_api_from_below_is_found(house):
+    names, graph = house
+    graph = {k: set(v) for k, v in graph.items()}
+    graph["shiv.learner"].add(FACADE)
+    graph["shiv.experiments.pipeline.driver"].add("shiv.experiments.api.comparison")
+    assert upward_imports(names, graph) == [
+        "shiv.experiments.pipeline.driver (experiments.pipeline) imports "
+        "shiv.experiments.api.comparison (experiments.api)",
+        "shiv.learner (library) imports shiv (facade)",
+    ]
+
+
 def test_the_library_loads_nothing_of_the_application(house):
     names, _ = house
-    library = sorted(n for n, p in names.items() if layer_of(n, p) == "library")
+    # The facade too: ``import shiv`` loads its public names only when they are used.
+    library = sorted(n for n, p in names.items() if layer_of(n, p) in ("library", "facade"))
     code = (
         "import importlib, sys\n"
         f"for name in {library!r}:\n"

@@ -23,7 +23,6 @@ from typing import TYPE_CHECKING
 
 from omegaconf import DictConfig, OmegaConf
 
-import shiv
 from shiv.app.bookkeeping import BOOKKEEPING
 from shiv.app.results import RESULTS_FILE
 from shiv.atomic import write_text_atomic
@@ -75,6 +74,10 @@ def __getattr__(name: str) -> dict[str, str]:
 #: them from ``conf/`` and ``experiments/``. Leaving them out gives the same fingerprint
 #: either way.
 NOT_RUN_CODE = ("conf", "experiments")
+#: The package directory (``shiv/``), found from this file rather than by importing the
+#: package: ``shiv/__init__`` is the public facade, which no module imports
+#: (``tests/test_structure.py``).
+PACKAGE_DIR = Path(__file__).parent.parent
 
 
 def run_code_files(root: Path) -> list[Path]:
@@ -89,7 +92,7 @@ def run_code_files(root: Path) -> list[Path]:
 def code_fingerprint() -> str:
     """A hash of the source of the code that computes a run's results (the library and the
     application, :func:`run_code_files`), the same in an editable and in a wheel install."""
-    root = Path(shiv.__file__).parent
+    root = PACKAGE_DIR
     digest = hashlib.sha256()
     for path in run_code_files(root):
         digest.update(path.relative_to(root).as_posix().encode())
