@@ -728,10 +728,19 @@ def compare(
     first = _make_env(env, seeds[0])
     check_policy_fits_controls(policy, first)
     kind = "classifier" if is_classifier(policy) else "regressor"
+    given_sigma = sigma is not None
     if sigma is None:
         sigma = math.sqrt(first.feature_dim / 2)
     sigma_r = sigma if sigma_r is None else sigma_r
     specs = _specs(selectors, kind, sigma, sigma_r, eps)
+    if not given_sigma and any("sigma" in (spec.method or {}) for spec in specs.values()):
+        log.info(
+            "compare: sigma = sqrt(d / 2) = %.3g for the %d features (scikit-learn's gamma='scale' "
+            "on standardised features), sigma_r = %.3g; give yours with sigma=, sigma_r=",
+            sigma,
+            first.feature_dim,
+            sigma_r,
+        )
     _check_specs(specs, first, seeds[0], labels=counts is not None)
     setup = _Setup(
         env=env,

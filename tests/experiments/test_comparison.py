@@ -92,6 +92,16 @@ def test_the_example_prints_the_table_with_intervals_and_writes_figure_and_csv(
     table = pd.read_csv(folder / "table.csv")
     assert list(table.columns) == TABLE_COLUMNS and len(table) == 6
     assert (folder / f"{stem}.png").read_bytes()[:4] == b"\x89PNG"
+    # docs/library.md opens with this example: its code, and the rows it prints.
+    guide = (EXAMPLES.parent / "docs" / "library.md").read_text()
+    section = guide.split("## Compare every selector with random", 1)[1].split("\n## ", 1)[0]
+    code, printed = re.findall(r"```(?:python)?\n(.*?)```", section, flags=re.S)[:2]
+    assert code == script.read_text().split('"""\n\n', 1)[1]
+
+    def rows(text):
+        return re.findall(r"^(\S.*?%) +(\d+) ", text, flags=re.M)
+
+    assert rows(printed) == rows(out) and len(rows(out)) == 6
 
 
 def test_budget_labels_gives_every_selector_exactly_n_labels_where_episodes_end_early():
