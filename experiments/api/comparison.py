@@ -363,6 +363,8 @@ class Comparison:
         supervisor and nothing is compared.
     c_base, c_sup : float
         The D0 policy's and the supervisor's mean cost over the seeds (the normalisation).
+    sizes : dict
+        ``iterations``, ``horizon`` and ``demonstrations``, for the table's head.
     """
 
     runs: pd.DataFrame
