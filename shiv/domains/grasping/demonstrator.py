@@ -10,6 +10,23 @@ controller, so it gives a sensible control from any state the learner may reach:
 * anywhere else: head for the pre-grasp point in front of the target, steering tangentially
   around every box (and the target itself) whose inflated disc blocks the way.
 
+Four switches of :class:`ScriptedReacher` each replace one of those rules with a smoother
+one (all off: the rules above). They come from a diagnosis of why DAgger with
+``KernelRidge(kernel='rbf')`` and its default gamma cannot imitate the rules above (issue
+37): the kernel barely sees where the target is, so at one arm pose the learner averages the
+labels given for many target positions, and any label that stops the arm or sends it back
+near the target cancels the push, and the policy stalls short of the target.
+
+* ``wide_corridor``: behind the target, the forward speed is never negative inside a wide
+  corridor around the approach axis (0.3-0.7, reduced only off the axis, plus a sideways
+  correction), where the narrow funnel sent the arm back to the pre-grasp point;
+* ``push_while_closing``: closing keeps the push velocity instead of stopping the arm;
+* ``close_ramp``: the close command is a smooth ramp of where the target sits between the
+  jaws (0.5 at ``ramp_half`` from the palm, fading off-centre) and ignores the closure,
+  instead of 0/1 from "between the jaws and lined up, or already closing";
+* ``no_back_off``: jaws closed on nothing simply open while the arm keeps moving, instead
+  of backing off.
+
 Human-like imprecision comes from :class:`HumanNoise`, a low-pass filtered (AR(1)) velocity
 error plus occasional hesitations in which the hand slows down. Its state lives in the
 environment and advances with the environment clock, whoever is acting, so labelling a
@@ -101,6 +118,15 @@ class ScriptedReacher:
     axis while correcting the lateral error, so its control varies smoothly there (which
     the learner needs). ``clearance`` is the free space it keeps between the gripper and
     other boxes elsewhere.
+
+    ``wide_corridor``, ``push_while_closing``, ``close_ramp`` and ``no_back_off`` switch on
+    the smoother rules of the module docstring. The wide corridor's half width is
+    ``wide_width + funnel * distance to the target``, its forward speed
+    ``push_speed`` (low, high), full on the axis and falling linearly to 0 at the corridor's
+    edge beyond ``push_full`` off the axis. The close ramp is 1 when the target's centre is
+    ``ramp_full`` or less in front of the palm, 0 at the jaws' tips, 0.5 at ``ramp_half``
+    (piecewise linear), times a lateral factor that is 1 within ``ramp_lateral[0]`` of the
+    jaws' centre line and 0 beyond ``ramp_lateral[1]``.
     """
 
     world: TableWorld
@@ -110,6 +136,16 @@ class ScriptedReacher:
     clearance: float = 2.0
     close_depth: float = 3.5
     close_lateral: float = 4.0
+    wide_corridor: bool = False
+    push_while_closing: bool = False
+    close_ramp: bool = False
+    no_back_off: bool = False
+    wide_width: float = 8.0
+    push_speed: tuple[float, float] = (0.3, 0.7)
+    push_full: float = 2.0
+    ramp_full: float = 4.0
+    ramp_half: float = 7.0
+    ramp_lateral: tuple[float, float] = (1.5, 4.0)
 
     def _avoid(self, ee: np.ndarray, goal: np.ndarray, state: PhysicsState) -> np.ndarray:
         """Heading towards ``goal``, turned around the nearest box whose inflated disc blocks it.
@@ -183,6 +219,54 @@ class ScriptedReacher:
                 return float(lat)
         return None
 
+    def close_command(self, state: PhysicsState) -> float:
+        """The close ramp (``close_ramp``): a function of where the target's centre sits in
+        the gripper frame only, 1 deep between the jaws, 0 beyond their tips or off-centre."""
+        geom = self.world.geom
+        f, lat = self.world.gripper_coords(state["q"], state["pos"][TARGET])
+        tip = geom.jaw_length
+        if f <= 0.0 or f >= tip:
+            return 0.0
+        if f <= self.ramp_full:
+            depth = 1.0
+        elif f <= self.ramp_half:
+            depth = 1.0 - 0.5 * (f - self.ramp_full) / (self.ramp_half - self.ramp_full)
+        else:
+            depth = 0.5 * (tip - f) / (tip - self.ramp_half)
+        near, far = self.ramp_lateral
+        across = float(np.clip((far - abs(lat)) / (far - near), 0.0, 1.0))
+        return float(depth * across)
+
+    def _push(self, state: PhysicsState, ee: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+        """The push in along the approach axis when the end-effector is in the funnel (or the
+        wide corridor), else None."""
+        geom, q = self.world.geom, state["q"]
+        base = np.asarray(geom.base)
+        axis = _unit(target - base)
+        side = np.array([-axis[1], axis[0]])
+        pre = target - self.pre_grasp * axis
+        e_lat = float((ee - pre) @ side)
+        palm = joint_points(geom, q)[3]
+        behind_target = float((target - palm) @ axis) > 0.0
+        remaining = float((target - ee) @ axis)
+        if not (remaining < self.pre_grasp + 4.0 and behind_target):
+            return None
+        correction = float(np.clip(0.25 * e_lat, -1.0, 1.0)) * side
+        if self.wide_corridor:
+            width = self.wide_width + self.funnel * max(remaining, 0.0)
+            if abs(e_lat) >= width:
+                return None
+            low, high = self.push_speed
+            speed = float(np.clip(low + 0.03 * remaining, low, high))
+            off = max(abs(e_lat) - self.push_full, 0.0) / max(width - self.push_full, 1e-9)
+            return speed * (1.0 - off) * axis - correction
+        width = self.corridor + self.funnel * max(remaining, 0.0)
+        if abs(e_lat) >= width:
+            return None
+        speed = float(np.clip(0.15 + 0.08 * remaining, 0.15, 0.8))
+        speed *= 1.0 - abs(e_lat) / width
+        return speed * axis - correction
+
     def action(self, state: PhysicsState) -> np.ndarray:
         """The control (vx, vy, close) at ``state``."""
         world, geom = self.world, self.world.geom
@@ -194,34 +278,34 @@ class ScriptedReacher:
         if state["fallen"][TARGET]:
             return np.array([-0.5 * heading[0], -0.5 * heading[1], 0.0])
         target = state["pos"][TARGET]
-        f, lat = world.gripper_coords(q, target)
-        lined_up = 0.0 < f < geom.grasp_depth + self.close_depth and abs(lat) < self.close_lateral
-        if world.between_jaws(state, TARGET) and (lined_up or closure > 0.05):
-            return np.array([0.0, 0.0, 1.0])
-        if closure > 0.15:
+        if self.close_ramp:
+            close = self.close_command(state)
+        else:
+            f, lat = world.gripper_coords(q, target)
+            lined_up = (
+                0.0 < f < geom.grasp_depth + self.close_depth and abs(lat) < self.close_lateral
+            )
+            inside = world.between_jaws(state, TARGET) and (lined_up or closure > 0.05)
+            close = 1.0 if inside else 0.0
+        if close >= 0.5:
+            push = self._push(state, ee, target) if self.push_while_closing else None
+            v = np.zeros(2) if push is None else push
+            return np.array([v[0], v[1], close])
+        if closure > 0.15 and not self.no_back_off:
             back = -0.5 * heading
             return np.array([back[0], back[1], 0.0])
         caught = self._caught_obstacle(state)
         if caught is not None:
             side = np.array([-heading[1], heading[0]])
             back = -0.7 * heading - 0.5 * math.copysign(1.0, caught) * side
-            return np.array([back[0], back[1], 0.0])
+            return np.array([back[0], back[1], close])
+        push = self._push(state, ee, target)
+        if push is not None:
+            return np.array([push[0], push[1], close])
         base = np.asarray(geom.base)
-        axis = _unit(target - base)
-        side = np.array([-axis[1], axis[0]])
-        pre = target - self.pre_grasp * axis
-        e_lat = float((ee - pre) @ side)
-        palm = joint_points(geom, q)[3]
-        behind_target = float((target - palm) @ axis) > 0.0
-        remaining = float((target - ee) @ axis)
-        width = self.corridor + self.funnel * max(remaining, 0.0)
-        if abs(e_lat) < width and remaining < self.pre_grasp + 4.0 and behind_target:
-            speed = float(np.clip(0.15 + 0.08 * remaining, 0.15, 0.8))
-            speed *= 1.0 - abs(e_lat) / width
-            v = speed * axis - float(np.clip(0.25 * e_lat, -1.0, 1.0)) * side
-            return np.array([v[0], v[1], 0.0])
+        pre = target - self.pre_grasp * _unit(target - base)
         dist = float(np.linalg.norm(pre - ee))
         direction = self._avoid(ee, pre, state)
         speed = float(np.clip(dist / 8.0, 0.3, 1.0))
         v = speed * direction
-        return np.array([v[0], v[1], 0.0])
+        return np.array([v[0], v[1], close])

@@ -15,7 +15,8 @@ once the target has been held for ``success_hold`` consecutive steps (nothing is
 do, and the learner need not learn what to do afterwards); it also terminates if the
 target falls off the table (the task can no longer be done) or if the physics produces a
 non-finite or exploding state (logged; the last good state is kept). It is truncated after
-``max_steps`` steps.
+``max_steps`` steps, and, with ``stall_steps``, once the arm and the gripper have not moved
+for that many consecutive steps while nothing is grasped.
 """
 
 from __future__ import annotations
@@ -73,6 +74,15 @@ class GraspingEnv(ShivEnv):
         The human stand-in's imprecision (see :class:`HumanNoise`).
     expert_noise:
         Whether the supervisor's labels carry the same human noise as the demonstrations.
+    wide_corridor, push_while_closing, close_ramp, no_back_off:
+        The demonstrator's smoother rules (see :mod:`shiv.domains.grasping.demonstrator`):
+        never backwards inside a wide corridor behind the target; keep pushing while
+        closing; close by a smooth ramp of the target's place between the jaws; open jaws
+        closed on nothing without backing off. All off: the rules of the first demonstrator.
+    stall_steps:
+        End (truncate) an episode once the arm has not moved (no joint by more than 1e-3
+        rad, the closure by no more than 1e-3) for this many consecutive steps while the
+        target is not grasped; ``None`` (default): never.
     position_unit, joint_angle_unit:
         Units of the observation: object positions are reported in multiples of
         ``position_unit`` table units (default 4: the table is 25 wide) and joint angles in
@@ -103,6 +113,11 @@ class GraspingEnv(ShivEnv):
         noise_corr: float = 0.85,
         hesitation_prob: float = 0.03,
         expert_noise: bool = True,
+        wide_corridor: bool = False,
+        push_while_closing: bool = False,
+        close_ramp: bool = False,
+        no_back_off: bool = False,
+        stall_steps: int | None = None,
         position_unit: float = 4.0,
         joint_angle_unit: float = 0.05,
         render_mode: str | None = None,
@@ -126,6 +141,9 @@ class GraspingEnv(ShivEnv):
             )
         if success_hold < 1:
             raise ValueError(f"success_hold must be >= 1, got {success_hold}")
+        if stall_steps is not None and stall_steps < 1:
+            raise ValueError(f"stall_steps must be None or >= 1, got {stall_steps}")
+        self.stall_steps = None if stall_steps is None else int(stall_steps)
         self.trial_seed = int(trial_seed)
         self.max_steps = int(max_steps)
         self.target_std = float(target_std)
@@ -142,7 +160,13 @@ class GraspingEnv(ShivEnv):
         self.layout = sample_layout(self.trial_seed, self.geom.base, START_XY)
         self.world = TableWorld(self.geom, self.layout.half_sizes, config)
         self.noise = HumanNoise(std=noise_std, corr=noise_corr, hesitation_prob=hesitation_prob)
-        self.reacher = ScriptedReacher(self.world)
+        self.reacher = ScriptedReacher(
+            self.world,
+            wide_corridor=bool(wide_corridor),
+            push_while_closing=bool(push_while_closing),
+            close_ramp=bool(close_ramp),
+            no_back_off=bool(no_back_off),
+        )
         self._renderer: SceneRenderer | None = None
 
         low = np.concatenate(
@@ -176,6 +200,7 @@ class GraspingEnv(ShivEnv):
         self._noise_state = {"ou": np.zeros(2), "hesitate": np.array(0)}
         self._steps = 0
         self._held = 0
+        self._still = 0
         self._broken = False
 
     def _obs(self) -> np.ndarray:
@@ -210,6 +235,7 @@ class GraspingEnv(ShivEnv):
         self._noise_state = self.noise.initial(self.np_random)
         self._steps = 0
         self._held = 0
+        self._still = 0
         self._broken = False
         return self._obs(), self._info()
 
@@ -235,14 +261,20 @@ class GraspingEnv(ShivEnv):
                 self.trial_seed,
                 self._steps,
             )
+        moved = bool(
+            np.max(np.abs(new["q"] - self._phys["q"])) > 1e-3
+            or abs(float(new["closure"]) - float(self._phys["closure"])) > 1e-3
+        )
         self._phys = new
         self._noise_state = self.noise.advance(self._noise_state, self.np_random)
         grasped = self.world.is_grasped(self._phys)
         self._held = self._held + 1 if grasped else 0
+        self._still = 0 if moved or grasped else self._still + 1
         terminated = (
             self._broken or self._held >= self.success_hold or bool(self._phys["fallen"][TARGET])
         )
-        truncated = (not terminated) and self._steps >= self.max_steps
+        stalled = self.stall_steps is not None and self._still >= self.stall_steps
+        truncated = (not terminated) and (self._steps >= self.max_steps or stalled)
         reward = before - self._cost_now()
         return self._obs(), float(reward), bool(terminated), bool(truncated), self._info()
 
@@ -283,6 +315,7 @@ class GraspingEnv(ShivEnv):
             "noise": {k: np.array(v, copy=True) for k, v in self._noise_state.items()},
             "steps": self._steps,
             "held": self._held,
+            "still": self._still,
             "broken": self._broken,
             "rng": copy.deepcopy(self.np_random.bit_generator.state),
         }
@@ -296,6 +329,7 @@ class GraspingEnv(ShivEnv):
         self._noise_state = {k: np.array(v, copy=True) for k, v in state["noise"].items()}
         self._steps = int(state["steps"])
         self._held = int(state["held"])
+        self._still = int(state.get("still", 0))
         self._broken = bool(state["broken"])
         self.np_random.bit_generator.state = copy.deepcopy(state["rng"])
 
