@@ -126,7 +126,10 @@ class ScriptedReacher:
     edge beyond ``push_full`` off the axis. The close ramp is 1 when the target's centre is
     ``ramp_full`` or less in front of the palm, 0 at the jaws' tips, 0.5 at ``ramp_half``
     (piecewise linear), times a lateral factor that is 1 within ``ramp_lateral[0]`` of the
-    jaws' centre line and 0 beyond ``ramp_lateral[1]``.
+    jaws' centre line and 0 beyond ``ramp_lateral[1]``. Those numbers were set with DAgger
+    alone on development trials 5004-5011 (all four rules on; mean evaluation success at
+    iteration 10): a ramp of 0.5 at 7 from the palm and a corridor of half width 8 gave 0.89,
+    0.5 at 8.5 gave 0.93, with the corridor widened to 11 0.94.
     """
 
     world: TableWorld
@@ -140,11 +143,11 @@ class ScriptedReacher:
     push_while_closing: bool = False
     close_ramp: bool = False
     no_back_off: bool = False
-    wide_width: float = 8.0
+    wide_width: float = 11.0
     push_speed: tuple[float, float] = (0.3, 0.7)
     push_full: float = 2.0
-    ramp_full: float = 4.0
-    ramp_half: float = 7.0
+    ramp_full: float = 6.0
+    ramp_half: float = 8.5
     ramp_lateral: tuple[float, float] = (1.5, 4.0)
 
     def _avoid(self, ee: np.ndarray, goal: np.ndarray, state: PhysicsState) -> np.ndarray:
