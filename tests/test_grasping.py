@@ -167,3 +167,98 @@ def test_expert_gives_valid_control_from_arbitrary_states():
         u = env.expert_action()
         assert u.shape == (3,) and np.all(np.isfinite(u))
         assert env.action_space.contains(u)
+
+
+SMOOTH = {"wide_corridor": True, "push_while_closing": True, "close_ramp": True, "no_back_off": True}
+
+
+def _place(env: GraspingEnv, along: float, across: float, closure: float = 0.0) -> dict:
+    """Physics state with the end-effector centre ``along`` behind the target on its approach
+    axis and ``across`` to the side, the gripper facing radially out, jaws at ``closure``."""
+    from shiv.domains.grasping.arm import inverse_kinematics, radial_heading
+
+    env.reset(seed=0)
+    state = env.get_state()
+    target = state["physics"]["pos"][0]
+    axis = (target - np.asarray(env.geom.base)) / np.linalg.norm(target - env.geom.base)
+    side = np.array([-axis[1], axis[0]])
+    xy = target - along * axis + across * side
+    state["physics"]["q"] = inverse_kinematics(env.geom, tuple(xy), radial_heading(env.geom, xy))
+    state["physics"]["closure"] = np.array(closure)
+    env.set_state(state)
+    return {"axis": axis, "phys": env.get_state()["physics"]}
+
+
+def test_wide_corridor_never_sends_the_arm_back_behind_the_target():
+    today, smooth = GraspingEnv(trial_seed=1), GraspingEnv(trial_seed=1, wide_corridor=True)
+    backwards = {"today": 0, "smooth": 0}
+    free = 0
+    for along in (3.0, 6.0, 10.0, 14.0):
+        for across in (-9.0, -6.0, -4.0, 0.0, 4.0, 6.0, 9.0):
+            for name, env in (("today", today), ("smooth", smooth)):
+                placed = _place(env, along, across)
+                if env.reacher._caught_obstacle(placed["phys"]) is not None:
+                    continue  # an obstacle between the jaws: both back off sideways
+                free += 1
+                u = env.reacher.action(placed["phys"])
+                backwards[name] += int(float(u[:2] @ placed["axis"]) < -1e-9)
+    assert free >= 40
+    assert backwards["smooth"] == 0 and backwards["today"] >= 5
+
+
+def test_close_ramp_is_a_function_of_where_the_target_sits_between_the_jaws():
+    env = GraspingEnv(trial_seed=1, close_ramp=True)
+    reacher, geom = env.reacher, env.geom
+    depth = geom.grasp_depth  # the target at the end-effector centre: this far from the palm
+    values = {}
+    for along, across, closure in [(0.0, 0.0, 0.0), (0.0, 0.0, 0.9), (-2.0, 0.0, 0.0)]:
+        values[(along, across, closure)] = reacher.close_command(
+            _place(env, along, across, closure)["phys"]
+        )
+    assert values[(0.0, 0.0, 0.0)] == pytest.approx(1.0) == values[(0.0, 0.0, 0.9)]
+    half = _place(env, reacher.ramp_half - depth, 0.0)["phys"]
+    assert reacher.close_command(half) == pytest.approx(0.5, abs=0.02)
+    assert reacher.close_command(_place(env, geom.jaw_length - depth + 1.0, 0.0)["phys"]) == 0
+    assert reacher.close_command(_place(env, 0.0, 5.0)["phys"]) == 0
+    between = reacher.close_command(_place(env, 0.0, 2.5)["phys"])
+    assert 0.0 < between < 1.0
+
+
+def test_push_while_closing_keeps_pushing_and_no_back_off_moves_on():
+    today, smooth = GraspingEnv(trial_seed=1), GraspingEnv(trial_seed=1, **SMOOTH)
+    for env, pushes in ((today, False), (smooth, True)):
+        placed = _place(env, 0.0, 0.0)
+        u = env.reacher.action(placed["phys"])
+        assert u[2] >= 0.5
+        assert (float(u[:2] @ placed["axis"]) > 0.1) == pushes
+    for env, backs in ((today, True), (smooth, False)):
+        placed = _place(env, 20.0, 0.0, closure=0.8)
+        u = env.reacher.action(placed["phys"])
+        assert u[2] < 0.5
+        assert (float(u[:2] @ placed["axis"]) < 0.0) == backs
+
+
+def test_smooth_demonstrator_succeeds_on_fixed_seed():
+    env = GraspingEnv(trial_seed=0, **SMOOTH)
+    env.reset(seed=0)
+    _run(env, env.max_steps)
+    assert env.episode_cost() == 0.0
+
+
+def test_stall_steps_ends_an_episode_where_the_arm_stands_still():
+    env = GraspingEnv(trial_seed=0, stall_steps=5)
+    env.reset(seed=0)
+    ends = []
+    for _ in range(8):
+        _, _, terminated, truncated, _ = env.step(np.zeros(3))
+        ends.append((terminated, truncated))
+    assert ends[:4] == [(False, False)] * 4 and ends[4] == (False, True)
+    assert env.get_state()["still"] >= 5
+    never = GraspingEnv(trial_seed=0)
+    never.reset(seed=0)
+    assert not any(never.step(np.zeros(3))[3] for _ in range(20))
+    moving = GraspingEnv(trial_seed=0, stall_steps=5)
+    moving.reset(seed=0)
+    assert not any(moving.step(moving.demo_action())[3] for _ in range(20))
+    with pytest.raises(ValueError, match="stall_steps"):
+        GraspingEnv(stall_steps=0)
