@@ -169,7 +169,7 @@ def test_expert_gives_valid_control_from_arbitrary_states():
         assert env.action_space.contains(u)
 
 
-SMOOTH = {"wide_corridor": True, "push_while_closing": True, "close_ramp": True, "no_back_off": True}
+SMOOTH = dict.fromkeys(("wide_corridor", "push_while_closing", "close_ramp", "no_back_off"), True)
 
 
 def _place(env: GraspingEnv, along: float, across: float, closure: float = 0.0) -> dict:
