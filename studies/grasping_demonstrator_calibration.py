@@ -200,11 +200,34 @@ def table(trials: pd.DataFrame) -> pd.DataFrame:
     return result
 
 
+def markdown(result: pd.DataFrame) -> str:
+    """The candidate table as the README and docs/domains.md show it."""
+    lines = [
+        "| candidate | rules changed | demonstrator success | C_base | C_sup | DAgger success "
+        "at 0 | at 5 | at 10 | labels | meets |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    for _, r in result.iterrows():
+        name = f"`{r.candidate}`" + (" (chosen)" if r.chosen else "")
+        lines.append(
+            f"| {name} | {int(r.rules_changed)} | {r.demo_success:.3f} | {r.C_base:.2f} | "
+            f"{r.C_sup:.2f} | {r.success_0:.3f} | {r.success_5:.3f} | {r.success_10:.3f} | "
+            f"{r.labels:,.0f} | {'yes' if r.meets else 'no'} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", default="outputs/grasping_demonstrator_calibration")
     parser.add_argument("--only", nargs="*", help="candidate names to run (default: all)")
+    parser.add_argument(
+        "--markdown", action="store_true", help="print the saved table as Markdown and exit"
+    )
     args = parser.parse_args(argv)
+    if args.markdown:
+        print(markdown(pd.read_csv(CANDIDATES_CSV)))
+        return 0
     RESULTS.mkdir(parents=True, exist_ok=True)
     done = pd.read_csv(TRIALS_CSV) if TRIALS_CSV.is_file() else pd.DataFrame()
     finished = set(zip(done.get("candidate", []), done.get("trial", []), strict=True))
