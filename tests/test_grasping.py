@@ -170,6 +170,7 @@ def test_expert_gives_valid_control_from_arbitrary_states():
 
 
 SMOOTH = dict.fromkeys(("wide_corridor", "push_while_closing", "close_ramp", "no_back_off"), True)
+FIRST = dict.fromkeys(SMOOTH, False)  # the first demonstrator's rules
 
 
 def _place(env: GraspingEnv, along: float, across: float, closure: float = 0.0) -> dict:
@@ -190,7 +191,8 @@ def _place(env: GraspingEnv, along: float, across: float, closure: float = 0.0) 
 
 
 def test_wide_corridor_never_sends_the_arm_back_behind_the_target():
-    today, smooth = GraspingEnv(trial_seed=1), GraspingEnv(trial_seed=1, wide_corridor=True)
+    today = GraspingEnv(trial_seed=1, **FIRST)
+    smooth = GraspingEnv(trial_seed=1, **(FIRST | {"wide_corridor": True}))
     backwards = {"today": 0, "smooth": 0}
     free = 0
     for along in (3.0, 6.0, 10.0, 14.0):
@@ -207,7 +209,7 @@ def test_wide_corridor_never_sends_the_arm_back_behind_the_target():
 
 
 def test_close_ramp_is_a_function_of_where_the_target_sits_between_the_jaws():
-    env = GraspingEnv(trial_seed=1, close_ramp=True)
+    env = GraspingEnv(trial_seed=1, **(FIRST | {"close_ramp": True}))
     reacher, geom = env.reacher, env.geom
     depth = geom.grasp_depth  # the target at the end-effector centre: this far from the palm
     values = {}
@@ -225,7 +227,7 @@ def test_close_ramp_is_a_function_of_where_the_target_sits_between_the_jaws():
 
 
 def test_push_while_closing_keeps_pushing_and_no_back_off_moves_on():
-    today, smooth = GraspingEnv(trial_seed=1), GraspingEnv(trial_seed=1, **SMOOTH)
+    today, smooth = GraspingEnv(trial_seed=1, **FIRST), GraspingEnv(trial_seed=1, **SMOOTH)
     for env, pushes in ((today, False), (smooth, True)):
         placed = _place(env, 0.0, 0.0)
         u = env.reacher.action(placed["phys"])
@@ -238,11 +240,19 @@ def test_push_while_closing_keeps_pushing_and_no_back_off_moves_on():
         assert (float(u[:2] @ placed["axis"]) < 0.0) == backs
 
 
-def test_smooth_demonstrator_succeeds_on_fixed_seed():
-    env = GraspingEnv(trial_seed=0, **SMOOTH)
-    env.reset(seed=0)
-    _run(env, env.max_steps)
-    assert env.episode_cost() == 0.0
+def test_every_demonstrator_succeeds_on_fixed_seed():
+    for rules in (FIRST, SMOOTH):
+        env = GraspingEnv(trial_seed=0, **rules)
+        env.reset(seed=0)
+        _run(env, env.max_steps)
+        assert env.episode_cost() == 0.0
+
+
+def test_default_demonstrator_is_the_calibrated_one():
+    env = GraspingEnv(trial_seed=0)
+    reacher = env.reacher
+    assert (reacher.wide_corridor, reacher.push_while_closing, reacher.close_ramp) == (True,) * 3
+    assert not reacher.no_back_off and env.stall_steps is None
 
 
 def test_stall_steps_ends_an_episode_where_the_arm_stands_still():

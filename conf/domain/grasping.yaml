@@ -21,6 +21,16 @@ domain:
     #   noise_std 0.2, noise_corr 0.85, hesitation_prob 0.03
     #                           demonstrator: smooth (AR(1)) velocity noise and occasional
     #                           hesitation
+    #   wide_corridor true, push_while_closing true, close_ramp true, no_back_off false,
+    #   stall_steps null        the demonstrator's rules: never backwards in a wide corridor
+    #                           behind the target, pushing on while closing, closing by a
+    #                           smooth ramp of where the target sits between the jaws, and
+    #                           still backing off when the jaws closed on nothing; roll-outs
+    #                           end at max_steps or the held grasp only. Source: calibration,
+    #                           studies/grasping_demonstrator_calibration.py (SPEC's
+    #                           pre-registered criterion, DAgger only, trials 5100-5119:
+    #                           candidate smooth_no_noback, DAgger 0.495 -> 0.865 at iteration
+    #                           10; today's first demonstrator, all five off: 0.405 -> 0.415)
     #   position_unit 4.0, joint_angle_unit 0.05
     #                           observation units KernelRidge's default gamma can learn from
   iterations: 10                  # a cap: learning stops once a roll-out costs 0 (the paper)

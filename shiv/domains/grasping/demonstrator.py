@@ -11,11 +11,15 @@ controller, so it gives a sensible control from any state the learner may reach:
   around every box (and the target itself) whose inflated disc blocks the way.
 
 Four switches of :class:`ScriptedReacher` each replace one of those rules with a smoother
-one (all off: the rules above). They come from a diagnosis of why DAgger with
-``KernelRidge(kernel='rbf')`` and its default gamma cannot imitate the rules above (issue
-37): the kernel barely sees where the target is, so at one arm pose the learner averages the
-labels given for many target positions, and any label that stops the arm or sends it back
-near the target cancels the push, and the policy stalls short of the target.
+one. All off (the dataclass's defaults) gives the rules above, the first demonstrator; the
+grasping domain's default (:class:`~shiv.domains.grasping.GraspingEnv`) turns the first
+three on, as a calibration with DAgger alone chose
+(``studies/grasping_demonstrator_calibration.py``). The switches come from a diagnosis of
+why DAgger with ``KernelRidge(kernel='rbf')`` and its default gamma cannot imitate the
+rules above (issue 37): the kernel barely sees where the target is, so at one arm pose the
+learner averages the labels given for many target positions, and any label that stops the
+arm or sends it back near the target cancels the push, and the policy stalls short of the
+target.
 
 * ``wide_corridor``: behind the target, the forward speed is never negative inside a wide
   corridor around the approach axis (0.3-0.7, reduced only off the axis, plus a sideways

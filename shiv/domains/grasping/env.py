@@ -79,6 +79,10 @@ class GraspingEnv(ShivEnv):
         never backwards inside a wide corridor behind the target; keep pushing while
         closing; close by a smooth ramp of the target's place between the jaws; open jaws
         closed on nothing without backing off. All off: the rules of the first demonstrator.
+        The default (the first three on) is the candidate SPEC's pre-registered criterion
+        chose with DAgger alone on development trials 5100-5119
+        (``studies/grasping_demonstrator_calibration.py``; README, "Where each default
+        comes from").
     stall_steps:
         End (truncate) an episode once the arm has not moved (no joint by more than 1e-3
         rad, the closure by no more than 1e-3) for this many consecutive steps while the
@@ -113,9 +117,9 @@ class GraspingEnv(ShivEnv):
         noise_corr: float = 0.85,
         hesitation_prob: float = 0.03,
         expert_noise: bool = True,
-        wide_corridor: bool = False,
-        push_while_closing: bool = False,
-        close_ramp: bool = False,
+        wide_corridor: bool = True,
+        push_while_closing: bool = True,
+        close_ramp: bool = True,
         no_back_off: bool = False,
         stall_steps: int | None = None,
         position_unit: float = 4.0,
