@@ -17,3 +17,9 @@ hydra:
       method: random,novelty,shiv,shiv_code_b,qbc,ensemble,safedagger,knn
       method.budget: 0.05,0.15,0.4
       seed: range(0,8)
+
+# Every selector runs all 10 iterations (not the paper's stop rule, which Fig. 4 keeps): under
+# that rule 3 of these 8 trials stop at D0 with the default demonstrator (docs/domains.md,
+# "Grasping's stop rule"), so selectors and random would get different numbers of iterations.
+domain:
+  stop_cost: null
