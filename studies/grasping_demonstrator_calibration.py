@@ -17,8 +17,8 @@ the 10 evaluation episodes of each trial (the episodes C_sup is measured on, 200
 the demonstrator (with its human noise, as it labels) ends with the target grasped and
 nothing knocked off; the means are over the 20 trials. Ties in the number of changed rules
 go to the higher DAgger success at iteration 10, then to the earlier candidate in the list
-below. Re-run (about an hour and a half on one core; resumable, a finished trial is never
-run again):
+below. Re-run (4,363 s for the first run, one process; resumable, a trial already in the
+trials CSV is not run again, so delete that file to run every trial afresh):
 
     nohup .venv/bin/python studies/grasping_demonstrator_calibration.py > calib.log 2>&1 &
 
