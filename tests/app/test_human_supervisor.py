@@ -160,6 +160,7 @@ def test_grasping_by_gamepad_with_undo_skip_and_a_human_demonstration(tmp_path):
             "scale=quick",
             "seed=1",
             "iterations=1",
+            "domain.stop_cost=null",  # its D0 policy may grasp at once: ask all the same
             "progress=false",
             "pictures=false",
             "supervisor=human",
@@ -172,11 +173,14 @@ def test_grasping_by_gamepad_with_undo_skip_and_a_human_demonstration(tmp_path):
     who = person(device="gamepad", mistakes={(0, 3)}, skips={(0, 5)})
     results = run(cfg, output_dir=tmp_path, person=who)
     store = LabelStore(tmp_path)
-    # D0: the person held the stick where the demonstrator would have: the same D0
+    # D0: the person held the stick where the demonstrator would have: the same D0, but for
+    # the close button, which a person presses or not where the demonstrator's close ramps
+    # between 0 and 1 (the arm closes at >= 0.5 either way, so the roll-out is the same)
     env = build_env(cfg)
     _, U0 = collect_demonstrations(env, cfg.demo_episodes, cfg.demo_horizon, int(cfg.seed))
     demo = np.array(store.demo_controls(0))
-    np.testing.assert_array_equal(demo, U0)
+    np.testing.assert_array_equal(demo[:, :2], U0[:, :2])
+    np.testing.assert_array_equal(demo[:, 2], (U0[:, 2] >= 0.5).astype(float))
     assert results["time_demonstration_s"].iloc[0] == pytest.approx(store.demo_seconds())
     # the online labels: the mistake at position 3 undone, position 5 skipped
     standing = store.effective(0)
