@@ -245,6 +245,24 @@ ARTIFACTS += tuple(
     )
     for domain in EQUAL_BUDGET_DOMAINS
 )
+#: Driving's equal-budget rows under a supervisor DAgger can match (the supervisor ablation's):
+#: does "no selector beats random in driving" hold where DAgger does reach its supervisor?
+ARTIFACTS += (
+    Artifact(
+        name="budget_driving_centre",
+        kind="equal_budget",
+        domain="driving",
+        quantity_prefix="driving_centre",
+        title="Equal-budget learning curves: driving under a supervisor DAgger can match",
+        figure_title="Equal budgets, driving, the centre-weighted supervisor: against random",
+        setup=(
+            "The supervisor's objective adds a centre-line weight of 0.25 and looks 3 steps "
+            "ahead (the supervisor calibration's best DAgger); the default drives the road's "
+            "edge. SHIV, novelty and random at 15 and 40 % of each roll-out, over {n_seeds} "
+            "seeds."
+        ),
+    ),
+)
 BY_NAME: dict[str, Artifact] = {a.name: a for a in ARTIFACTS}
 #: What each scope of the reproduction runs: ``paper``, the paper's own artifacts (Fig. 3-5
 #: with their random controls, Fig. 6 with its equal-budget curves, Table I, the sigma

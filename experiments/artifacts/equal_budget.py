@@ -458,7 +458,7 @@ class EqualBudgetKind(ArtifactKind):
             results_dir,
             out_dir,
             artifact=entry.name,
-            domain=entry.domain,
+            domain=entry.prefix,
             title=entry.figure_title or entry.title,
             skip_unfinished=skip_unfinished,
         )

@@ -26,6 +26,7 @@ random; ``outside_g_s`` is g_s's novelty, ``inside_g_r`` g_r's carve-out, Eq. 5)
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 from matplotlib.figure import Figure
@@ -95,8 +96,9 @@ def plot_learning_curves(
     y_col, se_col = (
         ("performance_mean", "performance_se") if normalised else ("cost_mean", "cost_se")
     )
-    fig = Figure(figsize=(6, 4.2))
-    ax = fig.subplots()
+    success = "eval_success_rate_mean" in curves and curves["eval_success_rate_mean"].notna().any()
+    fig = Figure(figsize=(11, 4.2) if success else (6, 4.2))
+    ax, task_ax = fig.subplots(1, 2) if success else (fig.subplots(), None)
     rank = {m: i for i, m in enumerate(CURVE_LOOKS)}
     n_seeds = int(curves["n_runs"].max())
     evaluated = "cost_measure" in curves and (curves["cost_measure"] == "eval_cost").any()
@@ -120,6 +122,22 @@ def plot_learning_curves(
             label=f"{name} (n={curve['n_runs'].max()}{_without_labels(curve)})",
         )
         ax.fill_between(xs, y - se, y + se, color=colour, alpha=0.2, lw=0)
+        if task_ax is not None:
+            rate, rate_se = curve["eval_success_rate_mean"], curve["eval_success_rate_se"]
+            task_ax.plot(
+                xs,
+                100 * rate,
+                marker=look.marker if look else "o",
+                ms=4,
+                ls=ls,
+                lw=look.width if look else 1.5,
+                color=colour,
+                label=name,
+            )
+            task_ax.fill_between(
+                xs, 100 * (rate - rate_se), 100 * (rate + rate_se), color=colour, alpha=0.2, lw=0
+            )
+        _mark_trials_without_labels(ax, curve, y_col, colour)
     if normalised:
         ax.axhline(1.0, color="k", ls="--", lw=1, label="supervisor")
         ax.set_ylabel("normalised performance")
@@ -138,10 +156,7 @@ def plot_learning_curves(
     elif scale != "paper":
         ax.set_title(f"{title}\n(no headline claimed below paper scale)")
     elif pd.notna(head["reduction"]):
-        ax.set_title(
-            f"{title}\nSHIV needs {100 * head['reduction']:.0f} % fewer labels "
-            f"to reach {head['threshold']:.2f}"
-        )
+        ax.set_title(f"{title}\n{reduction_words(head['reduction'], head['threshold'])}")
         ax.axhline(head["threshold"], color="0.5", ls=":", lw=1)
     else:
         ax.set_title(f"{title}\n(no level above the D0 policy's that both mean curves reach)")
@@ -152,19 +167,56 @@ def plot_learning_curves(
     )
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
+    if task_ax is not None:
+        task_ax.set_ylim(-2, 102)
+        task_ax.set_xlabel(ax.get_xlabel())
+        task_ax.set_ylabel("% of evaluation episodes that succeed")
+        task_ax.set_title("the task: success rate of each iteration's policy")
+        task_ax.grid(alpha=0.3)
+        task_ax.legend(loc="best", fontsize=8)
     footer = f"lines: mean over {n_seeds} seeds; bands: +- one standard error"
     if evaluated:
         footer += "; cost: mean over each policy's evaluation episodes"
     if "n_runs_without_labels" in curves and (k := int(curves["n_runs_without_labels"].max())):
         footer += (
             f"\n{k} of {n_seeds} trials need no labels (the D0 policy already meets the stop "
-            "rule):\nthey stop at iteration 0 and count in every point at 0 labels and their "
-            "D0 policy's cost"
+            "rule; ringed at 0 labels):\nthey stop at iteration 0 and count in every point at "
+            "0 labels and their D0 policy's cost"
         )
     if note := scale_note(scale):
         footer += f"\n{note}"
     fig.text(0.01, -0.02, footer, fontsize=7, va="top", ha="left", color="0.3")
     return save_figure_atomic(fig, png_path)
+
+
+def reduction_words(reduction: float, level: float) -> str:
+    """The headline as a title says it: SHIV asks X % fewer labels, or X % more, to reach
+    the level (no negative "fewer")."""
+    if reduction >= 0:
+        return f"SHIV needs {100 * reduction:.0f} % fewer labels to reach {level:.2f}"
+    return f"SHIV asks {100 * -reduction:.0f} % more labels to reach {level:.2f}"
+
+
+def _mark_trials_without_labels(ax: Any, curve: pd.DataFrame, y_col: str, colour: Any) -> None:
+    """A ring at 0 labels on the method's first point when some of its trials need no
+    labels (they stop at D0 and count there in every later point)."""
+    if "n_runs_without_labels" not in curve:
+        return
+    k = int(curve["n_runs_without_labels"].max())
+    first = curve[curve["iteration"] == curve["iteration"].min()]
+    if not k or first.empty:
+        return
+    ax.plot(
+        [0.0],
+        [float(first[y_col].iloc[0])],
+        marker="o",
+        ms=11,
+        mfc="none",
+        mec=colour,
+        mew=1.4,
+        ls="none",
+        zorder=5,
+    )
 
 
 def _without_labels(curve: pd.DataFrame) -> str:
@@ -348,10 +400,13 @@ def reduction_sentence(row: pd.Series, reduction_csv: Path, results: pd.DataFram
         if is_finite_number(row["ci_low"])
         else ""
     )
+    fewer = row["ours"] >= 0
+    amount = fmt(row["ours"] if fewer else -row["ours"], unit)
     text = (
         f"Headline: at normalised performance {head['threshold']:.2f}{cap}, SHIV needs "
-        f"{fmt(row['ours'], unit)} fewer labels than DAgger ({head['labels_shiv']:.0f} vs "
-        f"{head['labels_dagger']:.0f}{interval}; paper: {fmt(row['paper'], unit)})"
+        f"{amount} {'fewer' if fewer else 'more'} labels than DAgger "
+        f"({head['labels_shiv']:.0f} vs {head['labels_dagger']:.0f}{interval}; paper: "
+        f"{fmt(row['paper'], unit)} fewer)"
     )
     v = against_paper(row)
     if is_finite_number(row["ci_low"]) and not row["ci_low"] <= row["ours"] <= row["ci_high"]:

@@ -220,7 +220,8 @@ def reproduce(
     reproduction holds ``out``, 130 when interrupted.
 
     ``only``: a subset of the scope's artifacts. ``ablations``: run the ablations of the
-    artifacts run (default: in the ``study`` scope only). ``cache``: every run reuses the
+    artifacts run (default: every one in the ``study`` scope, in the ``paper`` scope those its
+    Findings read). ``cache``: every run reuses the
     work the methods of a seed share from ``<out>/cache`` (:mod:`shiv.app.cache`; the
     results are the same without it). ``pictures``: each run draws its own pictures too
     (``pictures=true``; nothing of the reproduction reads them, and at quick scale they took
@@ -245,7 +246,9 @@ def reproduce(
         *([] if pictures else ["pictures=false"]),
         *(extra or []),
     ]
-    with_ablations = scope == "study" if ablations is None else ablations
+    with_ablations: bool | str = (
+        (True if scope == "study" else "paper") if ablations is None else ablations
+    )
     plans = plan_all(names, scale, root, seeds, extra, with_ablations)
     total = sum(p.n_runs for p in plans)
     print(
@@ -315,7 +318,13 @@ def _reproduce_locked(
                     aggregator.settle(s)
 
                 pool = executor(launcher, workers)
-                queue = RunQueue(graph, _Tracking(pool, running, graph), settled, preparer)
+                queue = RunQueue(
+                    graph,
+                    _Tracking(pool, running, graph),
+                    settled,
+                    preparer,
+                    on_tick=lambda: (records.heartbeat(), bar.tick()),
+                )
                 statuses = queue.run()
     except KeyboardInterrupt:
         if pool is not None:

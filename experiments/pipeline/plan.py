@@ -205,10 +205,11 @@ def plan_all(
     root: Path,
     seeds: int | None,
     extra: list[str],
-    ablations: bool = True,
+    ablations: bool | str = True,
 ) -> list[SweepPlan]:
     """Every stage of a reproduction of ``names`` (and, with ``ablations``, the ablations of
-    those artifacts with their random controls), in plan order."""
+    those artifacts with their random controls; ``"paper"``: only those the paper's scope
+    runs), in plan order."""
     plans = []
     for name in names:
         main = plan_sweep(name, scale, root, seeds, extra)
@@ -217,7 +218,7 @@ def plan_all(
             plans.append(plan_random_control(main, scale, root, seeds, extra))
     if ablations:
         for a in ABLATIONS:
-            if a.artifact not in names:
+            if a.artifact not in names or (ablations == "paper" and not a.in_paper_scope):
                 continue
             plan = plan_ablation(a, scale, root, seeds, extra)
             plans.append(plan)

@@ -12,9 +12,10 @@ Two tables in the reproduction's ``logs`` folder:
   clock of the file system the runs write to), its wall seconds and its exit code. A row is
   written open (no exit code) when an invocation starts and closed when it ends; one cut
   without a word (``kill -9``, a machine or session that stopped) stays open, and the next
-  invocation closes it with exit code :data:`CUT` and the wall time to its last settled job
-  (:func:`close_cut_attempts`), so the time table (:mod:`shiv.experiments.pipeline.timing`)
-  counts it.
+  invocation closes it with exit code :data:`CUT` and the wall time it last noted (every few
+  seconds, :meth:`Records.heartbeat`) or its last settled job's end, whichever is later
+  (:meth:`Records.close_cut_attempts`), so the time table
+  (:mod:`shiv.experiments.pipeline.timing`) counts it.
 """
 
 from __future__ import annotations
@@ -95,7 +96,9 @@ class Records:
         for row in self.attempts:
             if pd.isna(row.get("exit_code")):
                 ends = [j["end_s"] for j in self.jobs if j["attempt"] == row["attempt"]]
-                row["wall_s"] = round(max(ends), 3) if ends else 0.0
+                beat = row.get("wall_s")
+                seen = [*ends, *([beat] if beat is not None and beat == beat else [])]
+                row["wall_s"] = round(max(seen), 3) if seen else 0.0
                 row["exit_code"] = CUT
 
     def open_attempt(self, started: float, scope: str, scale: str, workers: int) -> None:
@@ -114,6 +117,18 @@ class Records:
                 "workers": workers,
             }
         )
+        self._write_attempts()
+
+    def heartbeat(self, every_s: float = 2.0) -> None:
+        """Note in this invocation's open row how long it has run (at most every
+        ``every_s`` seconds), so that if it is cut without a word its time is not lost."""
+        now = time.monotonic()
+        if now - getattr(self, "_beat", -1e9) < every_s:
+            return
+        self._beat = now
+        for row in self.attempts:
+            if row["attempt"] == self.attempt:
+                row["wall_s"] = round(self.since_start(), 3)
         self._write_attempts()
 
     def close_attempt(self, wall_s: float, exit_code: int) -> None:

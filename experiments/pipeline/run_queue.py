@@ -105,7 +105,7 @@ def copy_finished_run(source: Path, target: Path, fingerprint: str) -> bool:
 
 class RunQueue:
     """Settle every job of ``graph`` on ``executor``; ``on_settled`` hears of each job as it
-    settles (records, progress, aggregation)."""
+    settles (records, progress, aggregation), ``on_tick`` is called about every second."""
 
     def __init__(
         self,
@@ -113,11 +113,13 @@ class RunQueue:
         executor: Any,
         on_settled: Callable[[Settled], None],
         prepare: Callable[[Job], Prepared] | None = None,
+        on_tick: Callable[[], None] | None = None,
     ) -> None:
         self.graph = graph
         self.executor = executor
         self.on_settled = on_settled
         self.prepare = prepare or Preparer()
+        self.on_tick = on_tick or (lambda: None)
         self.order = {job.id: i for i, job in enumerate(graph.jobs)}
         self.jobs = graph.by_id
         self.waiting = {job.id: set(job.after) for job in graph.jobs}
@@ -139,6 +141,7 @@ class RunQueue:
     def run(self) -> dict[str, str]:
         """Settle every job; each job's status."""
         while len(self.status) < len(self.jobs):
+            self.on_tick()
             self._dispatch()
             if not self.running:
                 if not self.ready and len(self.status) < len(self.jobs):

@@ -63,6 +63,8 @@ class Ablation:
     paper_seeds: int | None = None
     #: Which reading it stands for, e.g. "authors' code (A)"; shown in the report.
     source: str = ""
+    #: Whether the paper's scope runs it too (a reading the paper scope's Findings need).
+    in_paper_scope: bool = False
 
     @property
     def directory(self) -> str:
@@ -166,6 +168,30 @@ EPS_RULES = (
         source="authors' code (B)",
     ),
 )
+#: Readings of a domain's supervisor or stop rule: where labels can matter.
+SUPERVISORS = (
+    Ablation(
+        "driving_supervisor_centre",
+        "a supervisor DAgger can match: a centre-line weight of 0.25 and a look-ahead of 3 in "
+        "the supervisor's objective (the supervisor calibration's best DAgger, 0.965 at "
+        "iteration 6 on development tracks; the default drives the road's edge)",
+        "fig3_driving",
+        ("domain.env.search_centre_weight=0.25", "domain.env.search_depth=3"),
+        methods=("dagger", "shiv"),
+        source="the supervisor calibration's best DAgger",
+    ),
+    Ablation(
+        "grasping_all_iterations",
+        "every iteration run (domain.stop_cost=null; the paper stops at the first roll-out of "
+        "cost 0, at D0 on 3 of the 8 trials), so SHIV and its random control get the same "
+        "iterations",
+        "fig4_grasping",
+        ("domain.stop_cost=null",),
+        methods=("dagger", "shiv"),
+        source="the stop rule, measured",
+        in_paper_scope=True,
+    ),
+)
 TABLE1 = (
     Ablation(
         "table1_sigma_r_equals_sigma",
@@ -179,6 +205,7 @@ TABLE1 = (
 ABLATIONS: tuple[Ablation, ...] = (
     *DRIVING,
     *DRIVING_CHOICES,
+    *SUPERVISORS,
     *STANDARDISATION,
     *EPS_RULES,
     *TABLE1,

@@ -59,10 +59,11 @@ def test_each_budget_sweep_runs_every_selector_at_every_budget_on_its_seeds(doma
 
 def test_the_budget_artifacts_follow_the_papers_and_have_no_random_control(tmp_path):
     names = [a.name for a in ARTIFACTS]
-    assert names[-3:] == ["budget_driving", "budget_grasping", "budget_needle"]
-    assert all(a.kind != "equal_budget" for a in ARTIFACTS[:5])
+    budgets = ["budget_driving", "budget_grasping", "budget_needle", "budget_driving_centre"]
+    assert names[-4:] == budgets
+    assert all(a.kind != "equal_budget" for a in ARTIFACTS[:6])
     plans = plan_all(list(NAMES), "quick", tmp_path, None, [], ablations=False)
-    assert [p.name for p in plans][-3:] == names[-3:]
+    assert [p.name for p in plans][-4:] == budgets
     assert not any(p.name.startswith("budget_") and "+" in p.name for p in plans)
 
 

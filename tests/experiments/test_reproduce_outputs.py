@@ -82,6 +82,7 @@ QUANTITIES = (
         for s in BUDGET_SELECTORS
         if d == "driving" or s != "confidence"
     ]
+    + [f"driving_centre_budget_{b}_{s}_minus_random" for b in (15, 40) for s in ("novelty", "shiv")]
 )
 
 
@@ -100,6 +101,7 @@ def synthetic(tmp_path_factory):
     write_procedure_runs(sweeps["sigma_procedure"])
     for domain in ("driving", "grasping", "needle"):
         budget_runs(sweeps[f"budget_{domain}"], domain)
+    budget_runs(sweeps["budget_driving_centre"], "driving")
     out = tmp_path / "out"
     for name, directory in sweeps.items():
         aggregate(name, directory, out)

@@ -63,6 +63,7 @@ def test_each_learning_curve_sweep_is_followed_by_its_matched_random_control(tmp
         "budget_driving",
         "budget_grasping",
         "budget_needle",
+        "budget_driving_centre",
     ]
     for name in LEARNING_CURVES:
         main_plan, random = plans[names.index(name)], plans[names.index(f"{name}+random")]
@@ -148,7 +149,8 @@ def test_each_ablation_of_a_learning_curve_is_followed_by_its_own_random_control
     added = [
         p for p in plan_all(list(NAMES), "paper", tmp_path, None, []) if p.kind == "ablation_random"
     ]
-    assert sum(p.n_runs for p in added) == 242  # the paper-scale cost of the controls
+    # the paper-scale cost of the controls: 242, and the supervisor's 40 and grasping's 8
+    assert sum(p.n_runs for p in added) == 290
 
 
 def test_bad_arguments_fail_with_a_message(capsys):
