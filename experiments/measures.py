@@ -45,6 +45,14 @@ mean curves reach, capped at 0.95) and the reduction taken there; it is defined 
 both resampled curves rise above the D0 policy, and its interval covers the variation of the
 level as well as of the labels. A quantity whose full-sample value is undefined gets no
 interval.
+
+Families of comparisons. A comparison with random is computed from a per-seed table
+(:func:`paired_differences`: each seed's cost gap, C_base and C_sup), which the artifacts save
+beside their CSVs. Many such comparisons made at once (every selector x budget of a domain)
+form a family, and :func:`simultaneous_intervals` gives the family's simultaneous 95 %
+intervals from one seed bootstrap of all of them: the studentised maximum over the family
+(a bootstrap-t), undefined resamples counted against every bound as above. A "no difference"
+states the largest difference its interval leaves open (:func:`largest_open`).
 """
 
 from __future__ import annotations
@@ -479,6 +487,71 @@ def reduction_curve(
     return table[table["kind"] == "threshold"].drop(columns="kind").reset_index(drop=True)
 
 
+def _paired(frame: pd.DataFrame, treatment: str, control: str) -> tuple[SeedGrids, pd.DataFrame]:
+    """The seed grids of ``treatment`` and ``control`` and :func:`paired_differences`' table."""
+    grids = SeedGrids(frame, [treatment, control])
+    online = slice(1, None)
+    with np.errstate(all="ignore"):
+        gap = np.nanmean(grids.cost[control][:, online] - grids.cost[treatment][:, online], axis=1)
+    c_base, span = grids.span()
+    normalisable = can_normalise(c_base, c_base - span)
+    table = pd.DataFrame(
+        {
+            "seed": grids.seeds,
+            "difference": gap / span if normalisable else np.full(len(gap), np.nan),
+            "cost_gap": gap,
+            "base_cost": grids.base,
+            "supervisor_cost": grids.sup,
+        }
+    )
+    return grids, table
+
+
+#: The columns of :func:`paired_differences`: one row per seed.
+PAIRED_COLUMNS = ["seed", "difference", "cost_gap", "base_cost", "supervisor_cost"]
+
+
+def paired_differences(
+    frame: pd.DataFrame, treatment: str = "shiv", control: str = "random"
+) -> pd.DataFrame:
+    """Per seed, what :func:`random_control_difference` is computed from
+    (:data:`PAIRED_COLUMNS`): ``cost_gap``, the control's cost minus the treatment's averaged
+    over the online iterations (positive: the treatment is better; NaN where the seed has no
+    pair of runs); ``base_cost`` and ``supervisor_cost``, the seed's C_base (mean iteration-0
+    cost) and C_sup; and ``difference``, ``cost_gap`` over the whole sample's C_base - C_sup
+    (NaN where it cannot normalise). A resample's difference (:func:`paired_difference`)
+    recomputes the normalisation on the drawn seeds, so the table holds everything a seed
+    bootstrap of the difference needs: saved beside an artifact, it lets the family-wise
+    intervals (:func:`simultaneous_intervals`) be computed without the runs.
+    """
+    if not {treatment, control} <= set(frame["method"].unique()):
+        return pd.DataFrame(columns=PAIRED_COLUMNS)
+    return _paired(frame, treatment, control)[1][PAIRED_COLUMNS]
+
+
+def paired_difference(per_seed: pd.DataFrame, picked: np.ndarray | None = None) -> float:
+    """The normalised difference of a draw of seeds (positions in ``per_seed``, a table of
+    :func:`paired_differences`; all seeds if None): the mean cost gap over the drawn seeds
+    that have one, over C_base - C_sup on the drawn seeds; NaN where it cannot normalise."""
+    return _difference_of(
+        per_seed["cost_gap"].to_numpy(float),
+        per_seed["base_cost"].to_numpy(float),
+        per_seed["supervisor_cost"].to_numpy(float),
+        picked,
+    )
+
+
+def _difference_of(
+    gap: np.ndarray, base: np.ndarray, sup: np.ndarray, picked: np.ndarray | None
+) -> float:
+    idx = slice(None) if picked is None else picked
+    with np.errstate(all="ignore"):
+        c_base = float(np.nanmean(base[idx]))
+        span = c_base - float(np.nanmean(sup[idx]))
+        normalisable = can_normalise(c_base, c_base - span)
+        return float(np.nanmean(gap[idx]) / span) if normalisable else float("nan")
+
+
 def random_control_difference(
     frame: pd.DataFrame,
     treatment: str = "shiv",
@@ -495,7 +568,8 @@ def random_control_difference(
     both methods' mean final labels (equal up to runs that stopped early) and
     ``boot_defined``, the share of resamples that can be normalised (the others count
     against both bounds; see the module docstring). ``rng`` defaults to
-    :func:`bootstrap_rng` of ``"shiv_minus_random"``.
+    :func:`bootstrap_rng` of ``"shiv_minus_random"``. The per-seed inputs are
+    :func:`paired_differences`.
     """
     nan = float("nan")
     out = {
@@ -509,21 +583,15 @@ def random_control_difference(
     }
     if not {treatment, control} <= set(frame["method"].unique()):
         return out
-    grids = SeedGrids(frame, [treatment, control])
-    online = slice(1, None)
-    with np.errstate(all="ignore"):
-        gap = np.nanmean(grids.cost[control][:, online] - grids.cost[treatment][:, online], axis=1)
+    grids, table = _paired(frame, treatment, control)
+    gap = table["cost_gap"].to_numpy(float)
     paired = np.isfinite(gap)
     out["n_seeds"] = int(paired.sum())
     if not paired.any():
         return out
 
     def statistic(picked: np.ndarray | None) -> float:
-        idx = slice(None) if picked is None else picked
-        c_base, span = grids.span(picked)
-        with np.errstate(all="ignore"):
-            normalisable = can_normalise(c_base, c_base - span)
-            return float(np.nanmean(gap[idx]) / span) if normalisable else nan
+        return _difference_of(gap, grids.base, grids.sup, picked)
 
     out["difference"] = statistic(None)
     (low,), (high,), (share,) = seed_bootstrap(
@@ -533,6 +601,170 @@ def random_control_difference(
     for m in (treatment, control):
         out[f"labels_{m}"] = float(np.nanmean(grids.labels[m][:, -1]))
     return out
+
+
+# --- family-wise intervals: a family of comparisons on one seed bootstrap -------------------
+
+#: The columns of :func:`simultaneous_intervals`, one row per comparison of the family.
+FAMILY_COLUMNS = [
+    "comparison",
+    "estimate",
+    "se",
+    "n_seeds",
+    "boot_defined",
+    "alone_low",
+    "alone_high",
+    "in_family",
+    "family_size",
+    "critical",
+    "family_low",
+    "family_high",
+]
+
+
+def _resample_positions(
+    draws: np.ndarray, local: np.ndarray, n: int, rng: np.random.Generator
+) -> np.ndarray:
+    """A comparison's drawn seeds (positions in its own table), one row per resample: the
+    first ``n`` of the row's ``draws`` (positions in the family's union of seeds) that are
+    among its own seeds (``local``: union position -> own position, -1 if not its seed), topped
+    up from ``rng`` in the rare row that has too few. Each row is thus an ordinary bootstrap
+    resample of the comparison's own seeds, and comparisons sharing seeds share their draws."""
+    if (local >= 0).all() and len(local) == n:
+        return local[draws[:, :n]]
+    mapped = local[draws]
+    hit = mapped >= 0
+    take = hit & (np.cumsum(hit, axis=1) <= n)
+    picked = rng.integers(0, n, size=(draws.shape[0], n))  # the top-up, used where short
+    for row in range(draws.shape[0]):
+        own = mapped[row, take[row]]
+        picked[row, : len(own)] = own
+    return picked
+
+
+def _ratio_and_se(
+    gap: np.ndarray, base: np.ndarray, sup: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per row of (resample, seed) arrays: the normalised difference (:func:`paired_difference`)
+    and its delta-method standard error, sd(g - r d) / (sqrt(m) |C_base - C_sup|) over the m
+    seeds with a gap (d = the seed's base minus supervisor cost); NaN where it cannot
+    normalise."""
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        c_base = np.nanmean(base, axis=1)
+        span = c_base - np.nanmean(sup, axis=1)
+        ok = np.isfinite(span) & (span > MIN_RELATIVE_SPAN * np.maximum(np.abs(c_base), 1e-12))
+        ratio = np.where(ok, np.nanmean(gap, axis=1) / span, np.nan)
+        influence = (gap - ratio[:, None] * (base - sup)) / span[:, None]
+        m = np.isfinite(influence).sum(axis=1)
+        se = np.where(ok & (m > 1), np.nanstd(influence, axis=1, ddof=1) / np.sqrt(m), np.nan)
+    return ratio, se
+
+
+def simultaneous_intervals(
+    members: dict[str, pd.DataFrame],
+    rng: np.random.Generator,
+    n_boot: int = N_BOOT,
+    level: float = 0.95,
+) -> pd.DataFrame:
+    """Simultaneous ``level`` intervals for a family of paired comparisons with random, from
+    one seed bootstrap (the studentised maximum, a bootstrap-t over the family).
+
+    ``members`` maps each comparison's name to its per-seed table (:func:`paired_differences`'
+    columns; only ``seed``, ``cost_gap``, ``base_cost`` and ``supervisor_cost`` are read). Each
+    resample draws whole seeds from the union of the family's seeds, and every comparison is
+    computed on the same draw: where all share their seeds, on exactly the same seeds; a
+    comparison run on fewer seeds takes the first of the draws that are its own
+    (:func:`_resample_positions`), so it sees an ordinary resample of its own seeds. On
+    resample b, comparison j's estimate r*_bj (:func:`paired_difference`, normalisation
+    recomputed on the drawn seeds) and its standard error se*_bj (delta method) give its
+    studentised deviation |r*_bj - r_j| / se*_bj; T_b is the largest over the family. With c
+    the ``level`` quantile of T (the ceil(level x n_boot)-th smallest), comparison j's
+    simultaneous interval is r_j +- c se_j: all of them cover their true differences at once
+    in about ``level`` of experiments, where per-comparison intervals would miss somewhere
+    far more often. A studentised deviation (rather than one scaled by the bootstrap's own
+    spread) keeps the coverage at small seed counts: with 20 seeds and 20 null comparisons,
+    the bootstrap-SE version claims a difference in about 13 % of experiments, this one in
+    about 3 % (tests/experiments/test_family_intervals.py).
+
+    Undefined resamples, as per comparison (module docstring): a comparison undefined on a
+    resample (it cannot normalise, or has fewer than two seeds with a gap) makes T_b infinite,
+    so it counts against every bound; where more than 1 - level of the resamples are
+    undefined, c is infinite and the family has no intervals. A comparison enters the family
+    (``in_family``) only where it has an estimate, a standard error, and is defined on at least
+    1 - (1 - level) / 2 of the resamples, the rule under which it has a per-comparison interval
+    at all; one that does not has no family-wise interval and makes no claim.
+
+    Returns one row per comparison (:data:`FAMILY_COLUMNS`): ``estimate`` (the comparison's
+    value, the per-comparison code's), ``se``, ``n_seeds``, ``boot_defined``, ``alone_low`` and
+    ``alone_high`` (the percentile interval of the comparison alone on the same resamples, for
+    contrast), ``in_family``, ``family_size`` (members in the family), ``critical`` (c) and
+    ``family_low``, ``family_high``.
+    """
+    names = list(members)
+    union = np.array(sorted({s for t in members.values() for s in t["seed"].tolist()}))
+    draws = rng.integers(0, max(len(union), 1), size=(n_boot, 4 * max(len(union), 1)))
+    rows, deviations = [], []
+    for name in names:
+        table = members[name]
+        n = len(table)
+        gap, base, sup = (
+            table[c].to_numpy(float) for c in ("cost_gap", "base_cost", "supervisor_cost")
+        )
+        estimate = paired_difference(table)  # exactly the per-comparison code's value
+        se = float(_ratio_and_se(gap[None], base[None], sup[None])[1][0])
+        row = dict.fromkeys(FAMILY_COLUMNS, float("nan"))
+        row.update(comparison=name, estimate=estimate, se=se, n_seeds=int(np.isfinite(gap).sum()))
+        row["in_family"] = False
+        if n >= 2:
+            local = np.full(len(union), -1)
+            local[np.searchsorted(union, table["seed"].to_numpy())] = np.arange(n)
+            picked = _resample_positions(draws, local, n, rng)
+            star, star_se = _ratio_and_se(gap[picked], base[picked], sup[picked])
+            defined = np.isfinite(star) & np.isfinite(star_se)
+            row["boot_defined"] = float(defined.mean())
+            tail = 100 * (1 - level) / 2
+            low = np.percentile(np.where(np.isfinite(star), star, -np.inf), tail)
+            high = np.percentile(np.where(np.isfinite(star), star, np.inf), 100 - tail)
+            if np.isfinite(low) and np.isfinite(high) and np.isfinite(estimate):
+                row["alone_low"], row["alone_high"] = float(low), float(high)
+            row["in_family"] = bool(
+                np.isfinite(estimate) and np.isfinite(se) and row["boot_defined"] >= 1 - tail / 100
+            )
+            if row["in_family"]:
+                with np.errstate(all="ignore"):
+                    dev = np.abs(star - estimate) / star_se
+                # A resample that gives the estimate back (seeds that all agree, so its
+                # standard error is 0 too) deviates by nothing.
+                same = np.isclose(star, estimate, rtol=1e-9, atol=1e-12)
+                dev = np.where(same, 0.0, dev)
+                deviations.append(np.where(defined & ~np.isnan(dev), dev, np.inf))
+        rows.append(row)
+    size = len(deviations)
+    critical = float("nan")
+    if size:
+        worst = np.sort(np.max(deviations, axis=0))
+        critical = float(worst[int(np.ceil(level * n_boot)) - 1])
+    out = pd.DataFrame(rows, columns=FAMILY_COLUMNS)
+    out["family_size"] = size
+    out["in_family"] = out["in_family"].astype(bool)
+    if size:
+        out["critical"] = critical
+    if size and np.isfinite(critical):
+        member = out["in_family"]
+        half = critical * out.loc[member, "se"]
+        out.loc[member, "family_low"] = out.loc[member, "estimate"] - half
+        out.loc[member, "family_high"] = out.loc[member, "estimate"] + half
+    return out
+
+
+def largest_open(low: float, high: float) -> float:
+    """The largest difference an interval of a difference leaves open, either way:
+    max(|low|, |high|), so "no difference larger than that" is what the interval rules out
+    (NaN without an interval)."""
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return float("nan")
+    return float(max(abs(low), abs(high)))
 
 
 def verdict_against(low: float, high: float, better: str, worse: str) -> str:
