@@ -14,6 +14,7 @@ from shiv.experiments.measures import (
     MIN_RELATIVE_SPAN,
     NO_INTERVAL,
     can_normalise,
+    largest_open,
     normalisation_constants,
 )
 from shiv.experiments.registry import Unit
@@ -104,3 +105,30 @@ def undefined_performance(results: pd.DataFrame | None) -> str | None:
         f"is not above the supervisor's ({c_sup:.2f}) by more than "
         f"{100 * MIN_RELATIVE_SPAN:.0f} % of it, too small a gap to normalise by"
     )
+
+
+#: The unit of every comparison with random in normalised performance.
+DIFFERENCE: Unit = "normalised performance difference"
+#: What a comparison without an estimate says.
+NOT_MEASURED = "not measured"
+
+
+def no_difference(low: float, high: float, unit: Unit = DIFFERENCE) -> str:
+    """What an interval of a difference that includes zero rules out, in words: "no
+    difference larger than +0.120 either way" (:func:`~shiv.experiments.measures.largest_open`)."""
+    return f"no difference larger than {fmt(largest_open(low, high), unit)} either way"
+
+
+def comparison_words(
+    low: float, high: float, better: str, worse: str = "random", unit: Unit = DIFFERENCE
+) -> str:
+    """The verdict of an interval of (``better`` - ``worse``): "X beats random", "random beats
+    X", or, where it includes zero, the largest difference it leaves open
+    (:func:`no_difference`); :data:`~shiv.experiments.measures.NO_INTERVAL` without one."""
+    if not (is_finite_number(low) and is_finite_number(high)):
+        return NO_INTERVAL
+    if low > 0:
+        return f"{better} beats {worse}"
+    if high < 0:
+        return f"{worse} beats {better}"
+    return no_difference(low, high, unit)

@@ -16,7 +16,14 @@ selectors x budgets x seeds) into
 - ``<artifact>_vs_random.csv``: per selector (random aside) and budget, the selector's
   normalised performance minus random's at the same budget, paired by seed and averaged over
   the online iterations (:func:`~shiv.experiments.measures.random_control_difference`), with
-  a seed-bootstrap interval that recomputes C_base and C_sup on every resample;
+  a seed-bootstrap interval that recomputes C_base and C_sup on every resample (this
+  comparison's alone) and ``largest_open``, the largest difference that interval leaves
+  open either way;
+- ``<artifact>_per_seed.csv``: per selector, budget and seed, the paired difference those
+  rows are computed from (:func:`~shiv.experiments.measures.paired_differences`: ``difference``
+  and the seed's ``cost_gap``, ``base_cost`` and ``supervisor_cost``), from which the report
+  computes the family-wise intervals of every selector x budget at once
+  (:mod:`shiv.experiments.report.families`) without the runs;
 - ``<artifact>.png``, drawn from ``<artifact>_points.csv`` alone.
 
 Normalised performance is (C_base - C) / (C_base - C_sup) on each policy's evaluation cost
@@ -47,15 +54,17 @@ from shiv.experiments.artifacts.style import LOOKS, label, ordered
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import (
     N_BOOT,
+    PAIRED_COLUMNS,
     bootstrap_mean,
     bootstrap_rng,
     can_normalise,
+    largest_open,
     measured_costs,
     pad_runs,
+    paired_differences,
     random_control_difference,
-    verdict_against,
 )
-from shiv.experiments.numbers import fmt, undefined_performance
+from shiv.experiments.numbers import DIFFERENCE, comparison_words, fmt, undefined_performance
 from shiv.experiments.registry import NAN, Artifact, Quantity, Unit, swept_values
 from shiv.params import is_finite_number
 
@@ -208,7 +217,10 @@ VS_RANDOM_COLUMNS = [
     "labels_selector",
     "labels_random",
     "n_seeds",
+    "largest_open",
 ]
+#: ``<artifact>_per_seed.csv``: one row per selector, budget and seed.
+PER_SEED_COLUMNS = ["selector", "budget", *PAIRED_COLUMNS]
 
 
 def against_random(
@@ -251,9 +263,34 @@ def against_random(
                     "labels_selector": result[f"labels_{selector}"],
                     "labels_random": result[f"labels_{REFERENCE}"],
                     "n_seeds": result["n_seeds"],
+                    "largest_open": largest_open(result["ci_low"], result["ci_high"]),
                 }
             )
     return pd.DataFrame(rows, columns=VS_RANDOM_COLUMNS)
+
+
+def per_seed_against_random(
+    data: pd.DataFrame, selectors: list[str] | None = None, budgets: list[float] | None = None
+) -> pd.DataFrame:
+    """Per selector (random aside), budget and seed: the paired difference
+    :func:`against_random`'s rows are computed from
+    (:func:`~shiv.experiments.measures.paired_differences`; :data:`PER_SEED_COLUMNS`). A pair
+    without runs has no rows."""
+    selectors = ordered(data["method"].unique()) if selectors is None else list(selectors)
+    budgets = sorted(data["budget"].unique()) if budgets is None else list(budgets)
+    parts = []
+    for selector in (s for s in selectors if s != REFERENCE):
+        for budget in budgets:
+            at = data[np.isclose(data["budget"], float(budget))]
+            pair = at[at["method"].isin([selector, REFERENCE])]
+            if pair.empty:
+                continue
+            table = paired_differences(pair, treatment=selector, control=REFERENCE)
+            if len(table):
+                parts.append(table.assign(selector=selector, budget=float(budget)))
+    if not parts:
+        return pd.DataFrame(columns=PER_SEED_COLUMNS)
+    return pd.concat(parts, ignore_index=True)[PER_SEED_COLUMNS]
 
 
 # --- the figure ---------------------------------------------------------------------------
@@ -363,6 +400,7 @@ def make_equal_budget(
     )
     versus = against_random(data, domain, n_boot=n_boot)
     write_csv_atomic(versus, out / f"{artifact}_vs_random.csv")
+    write_csv_atomic(per_seed_against_random(data), out / f"{artifact}_per_seed.csv")
     plot_equal_budget(points_csv, out / f"{artifact}.png", title, scale or "paper")
     return versus
 
@@ -370,49 +408,109 @@ def make_equal_budget(
 # --- REPORT sentences ---------------------------------------------------------------------
 
 
+def _names(rows: pd.DataFrame) -> str:
+    return ", ".join(label(str(s)) for s in rows["selector"])
+
+
+def with_family(versus: pd.DataFrame, rows: pd.DataFrame | None, domain: str) -> pd.DataFrame:
+    """``versus`` (``<artifact>_vs_random.csv``) with each row's family-wise interval
+    (``family_ci_low``, ``family_ci_high``) from the artifact's ``summary.csv`` rows ``rows``
+    (NaN where they have none)."""
+    out = versus.copy()
+    out["family_ci_low"] = out["family_ci_high"] = float("nan")
+    if rows is None or "family_ci_low" not in rows:
+        return out
+    by_name = rows.set_index("quantity")
+    for i, r in out.iterrows():
+        name = quantity_name(domain, float(r["budget"]), str(r["selector"]))
+        if name in by_name.index:
+            out.loc[i, "family_ci_low"] = by_name.loc[name, "family_ci_low"]
+            out.loc[i, "family_ci_high"] = by_name.loc[name, "family_ci_high"]
+    return out
+
+
 def budget_sentence(versus: pd.DataFrame, budget: float) -> str:
-    """At one budget: the best selector against random with its interval, and which beat it."""
+    """At one budget: the best selector against random with its intervals (this comparison's
+    alone and the family-wise one, when ``versus`` has ``family_ci_*`` columns), and which
+    beat random or lose to it family-wise, beside those whose own interval alone would say so."""
     rows = versus[np.isclose(versus["budget"], budget)]
     measured = rows[rows["difference"].map(is_finite_number)]
     head = f"At {budget_label(budget)} % of each roll-out"
     if measured.empty:
         return f"{head}, no selector is compared with random (no paired runs to normalise)."
+    family = "family_ci_low" in measured and measured["family_ci_low"].map(is_finite_number).any()
     best = measured.loc[measured["difference"].idxmax()]
     name = label(str(best["selector"]))
-    interval = (
-        f" [{fmt(best['ci_low'], UNIT)}, {fmt(best['ci_high'], UNIT)}]"
+    alone = (
+        f"[{fmt(best['ci_low'], UNIT)}, {fmt(best['ci_high'], UNIT)}]"
         if is_finite_number(best["ci_low"])
-        else ""
+        else "no interval"
     )
-    excludes = is_finite_number(best["ci_low"]) and (best["ci_low"] > 0 or best["ci_high"] < 0)
-    text = (
-        f"{head}, the best against random is {name}, {fmt(best['difference'], UNIT)}"
-        f"{interval} ({int(best['n_seeds'])} seeds): "
-        f"{verdict_against(best['ci_low'], best['ci_high'], name, 'random')}"
-        f"{'' if excludes else ' (its interval includes zero)'}."
-    )
-    winners = [label(str(r["selector"])) for _, r in measured.iterrows() if r["ci_low"] > 0]
-    losers = [label(str(r["selector"])) for _, r in measured.iterrows() if r["ci_high"] < 0]
-    if winners:
-        text += f" Beating random (interval above zero): {', '.join(winners)}."
+    if family and is_finite_number(best["family_ci_low"]):
+        low, high = best["family_ci_low"], best["family_ci_high"]
+        intervals = (
+            f"this comparison alone {alone}; family-wise [{fmt(low, UNIT)}, {fmt(high, UNIT)}]"
+        )
+        verdict = comparison_words(low, high, name, unit=DIFFERENCE)
     else:
-        text += " No selector beats random at this budget."
-    if losers:
-        text += f" Random beats {', '.join(losers)}."
+        intervals = f"this comparison alone {alone}; no family-wise interval"
+        verdict = (
+            f"{comparison_words(best['ci_low'], best['ci_high'], name, unit=DIFFERENCE)} "
+            "on its own interval alone"
+        )
+    text = (
+        f"{head}, the best against random is {name}, {fmt(best['difference'], UNIT)} "
+        f"({int(best['n_seeds'])} seeds; {intervals}): {verdict}."
+    )
+    above_alone = measured[measured["ci_low"] > 0]
+    below_alone = measured[measured["ci_high"] < 0]
+    if not family:
+        if len(above_alone):
+            text += f" Beating random on its own interval alone: {_names(above_alone)}."
+        else:
+            text += " No selector beats random at this budget, even on its own interval alone."
+        if len(below_alone):
+            text += f" Random beats, on its own interval alone: {_names(below_alone)}."
+        return text + " Without a family-wise interval no claim is made."
+    above = measured[measured["family_ci_low"] > 0]
+    below = measured[measured["family_ci_high"] < 0]
+    if len(above):
+        text += f" Family-wise, beating random: {_names(above)}."
+    else:
+        text += " Family-wise, no selector beats random at this budget."
+    if len(below):
+        text += f" Family-wise, random beats {_names(below)}."
+    only = pd.concat(
+        [
+            above_alone[~above_alone.index.isin(above.index)],
+            below_alone[~below_alone.index.isin(below.index)],
+        ]
+    )
+    if len(only):
+        text += (
+            f" On its own interval alone (not a claim: its family-wise interval includes zero), "
+            f"{_names(only)} would differ from random."
+        )
     return text
 
 
-def report_sentences(out_dir: Path, entry: Artifact, results: pd.DataFrame | None) -> str:
-    """The REPORT section's sentences: how the comparison is measured, then one per budget."""
+def report_sentences(
+    out_dir: Path, entry: Artifact, results: pd.DataFrame | None, rows: pd.DataFrame | None = None
+) -> str:
+    """The REPORT section's sentences: how the comparison is measured, then one per budget;
+    ``rows`` (the artifact's ``summary.csv`` rows) give the family-wise intervals."""
     path = out_dir / f"{entry.name}_vs_random.csv"
     if not path.is_file():
         return "The sweep produced no results, so there is nothing to compare."
-    versus = pd.read_csv(path)
+    versus = with_family(pd.read_csv(path), rows, entry.prefix)
     intro = (
         "Every selector asks the same share of each roll-out, its highest-scoring states, and "
         "random asks as many states chosen at random; the measure is the selector's normalised "
         "performance minus random's at the same budget, paired by seed and averaged over the "
-        "online iterations (95 % interval over seeds)."
+        "online iterations, with two 95 % intervals over seeds: this comparison's alone, and "
+        "the family-wise one, simultaneous over every selector x budget of the domain "
+        "(the report's opening says how). A selector beats random, or random beats it, only "
+        "where its family-wise interval excludes zero."
     )
     if not versus["difference"].map(is_finite_number).any():
         why = undefined_performance(results) if results is not None else None
@@ -486,7 +584,7 @@ class EqualBudgetKind(ArtifactKind):
         out_dir: Path,
         results: pd.DataFrame | None,
     ) -> str:
-        return report_sentences(out_dir, entry, results)
+        return report_sentences(out_dir, entry, results, rows)
 
     def ablation_numbers(self, frame: pd.DataFrame) -> dict[str, object]:
         """No ablation varies an equal-budget artifact: no numbers."""
@@ -507,6 +605,7 @@ __all__ = [
     "budget_curves",
     "budget_points",
     "make_equal_budget",
+    "per_seed_against_random",
     "plot_equal_budget",
     "quantity_name",
     "with_budget_performance",

@@ -9,7 +9,12 @@ random control matched to SHIV's queries per iteration.
   paper's thresholds 0.95, 0.9 and 0.8, each with a bootstrap interval over seeds;
 - ``<artifact>_reduction_curve.{csv,png}``: the reduction against the threshold, with band;
 - ``<artifact>_random.csv``: SHIV minus the matched random control (normalised performance,
-  paired by seed, averaged over the online iterations), with its interval;
+  paired by seed, averaged over the online iterations), with its interval (this comparison's
+  alone) and ``largest_open``, the largest difference that interval leaves open either way;
+- ``<artifact>_random_per_seed.csv``: the paired difference per seed that row is computed from
+  (:func:`~shiv.experiments.measures.paired_differences`), from which the report computes
+  the family-wise interval of SHIV against its matched control together with the ablation
+  readings' (:mod:`shiv.experiments.report.families`) without the runs;
 - ``<artifact>.png``, drawn from the CSVs alone.
 
 :class:`LearningCurveKind` is the kind's strategy: those files, the ``summary.csv`` rows read
@@ -48,13 +53,22 @@ from shiv.experiments.measures import (
     THRESHOLD_GRID,
     bootstrap_rng,
     can_normalise,
+    largest_open,
     learning_curves,
+    paired_differences,
     random_control_difference,
     reduction_curve,
     reduction_table,
-    verdict_against,
 )
-from shiv.experiments.numbers import against_paper, fmt, num, pct, undefined_performance
+from shiv.experiments.numbers import (
+    DIFFERENCE,
+    against_paper,
+    comparison_words,
+    fmt,
+    num,
+    pct,
+    undefined_performance,
+)
 from shiv.experiments.registry import BY_NAME, NAN, Artifact, Quantity, Unit
 from shiv.params import is_finite_number
 
@@ -231,8 +245,10 @@ def make_learning_curve(
     difference = random_control_difference(
         frame, n_boot=n_boot, rng=bootstrap_rng(f"{artifact}_random")
     )
+    difference["largest_open"] = largest_open(difference["ci_low"], difference["ci_high"])
     random = pd.DataFrame([difference])
     write_csv_atomic(random, out / f"{artifact}_random.csv")
+    write_csv_atomic(paired_differences(frame), out / f"{artifact}_random_per_seed.csv")
     plot_learning_curves(curves_csv, reduction_csv, out / f"{artifact}.png", title)
     if "supervisor_seconds_mean" in curves and curves["supervisor_seconds_mean"].gt(0).any():
         plot_learning_curves(
@@ -369,8 +385,10 @@ def reduction_sentence(row: pd.Series, reduction_csv: Path, results: pd.DataFram
     return f"{text}: {v}." + extra
 
 
-def random_sentence(artifact: str, out_dir: Path) -> str:
-    """SHIV against the random control matched to its queries, with the primary measure."""
+def random_sentence(artifact: str, out_dir: Path, row: pd.Series | None = None) -> str:
+    """SHIV against the random control matched to its queries, with the primary measure: its
+    interval alone and, where ``row`` (its ``summary.csv`` row) has one, the family-wise
+    interval the verdict rests on."""
     path = out_dir / f"{artifact}_random.csv"
     if not path.is_file():
         return ""
@@ -387,18 +405,30 @@ def random_sentence(artifact: str, out_dir: Path) -> str:
         )
     if not is_finite_number(r["difference"]):
         return "The random control did not run, so SHIV is not compared with it."
-    unit: Unit = "normalised performance difference"
+    unit = DIFFERENCE
     interval = (
-        f", 95 % interval {fmt(r['ci_low'], unit)} to {fmt(r['ci_high'], unit)}"
+        f", 95 % interval of this comparison alone {fmt(r['ci_low'], unit)} to "
+        f"{fmt(r['ci_high'], unit)}"
         if is_finite_number(r["ci_low"])
         else ""
     )
+    low = row.get("family_ci_low") if row is not None else None
+    high = row.get("family_ci_high") if row is not None else None
+    if is_finite_number(low) and is_finite_number(high):
+        verdict = (
+            f"family-wise (with the ablation readings' matched controls) {fmt(low, unit)} to "
+            f"{fmt(high, unit)}: {comparison_words(low, high, 'SHIV', unit=unit)}"
+        )
+    else:
+        verdict = (
+            f"{comparison_words(r['ci_low'], r['ci_high'], 'SHIV', unit=unit)} on its own "
+            "interval alone (no family-wise interval)"
+        )
     return (
         "Against the random control, which asks as many states as SHIV at every iteration of "
         "the same seed (measure: SHIV's normalised performance minus random's, paired by seed "
         f"and averaged over the online iterations, {int(r['n_seeds'])} seeds): "
-        f"{fmt(r['difference'], unit)}{interval}; "
-        f"{verdict_against(r['ci_low'], r['ci_high'], 'SHIV', 'random')}."
+        f"{fmt(r['difference'], unit)}{interval}; {verdict}."
     )
 
 
@@ -507,7 +537,8 @@ class LearningCurveKind(ArtifactKind):
         sentence = reduction_sentence(
             rows.iloc[0], out_dir / f"{entry.name}_reduction.csv", results
         )
-        if text := random_sentence(entry.name, out_dir):
+        own = rows[rows["quantity"] == f"{entry.prefix}_shiv_minus_random"]
+        if text := random_sentence(entry.name, out_dir, own.iloc[0] if len(own) else None):
             sentence += f"\n\n{text}"
         if text := task_sentence(entry, rows, results):
             sentence += f"\n\n{text}"

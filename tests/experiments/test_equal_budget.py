@@ -19,7 +19,13 @@ from shiv.experiments.artifacts.equal_budget import (
     quantity_name,
     with_budget_performance,
 )
-from shiv.experiments.measures import can_normalise, normalisation_constants
+from shiv.experiments.measures import (
+    bootstrap_rng,
+    can_normalise,
+    normalisation_constants,
+    paired_difference,
+    seed_bootstrap,
+)
 from shiv.experiments.pipeline.plan import QUICK_SEEDS, plan_all, plan_sweep
 from shiv.experiments.registry import ARTIFACTS, BY_NAME, NAMES, compose_sweep, jobs
 from shiv.experiments.report.summary import build_summary
@@ -168,7 +174,7 @@ def test_the_artifact_summary_and_report_from_saved_runs(tmp_path):
     write_runs(tmp_path / "runs", frame)
     out = tmp_path / "out"
     aggregate("budget_needle", tmp_path / "runs", out)
-    for suffix in (".csv", "_points.csv", "_vs_random.csv", ".png"):
+    for suffix in (".csv", "_points.csv", "_vs_random.csv", "_per_seed.csv", ".png"):
         assert (out / f"budget_needle{suffix}").is_file()
     curves = pd.read_csv(out / "budget_needle.csv")
     assert list(curves.columns) == [
@@ -187,14 +193,21 @@ def test_the_artifact_summary_and_report_from_saved_runs(tmp_path):
     assert math.isnan(rows.loc["needle_budget_15_shiv_minus_random", "ours"])  # no random
     assert math.isnan(rows.loc["needle_budget_5_knn_minus_random", "ours"])  # not run
     assert rows["paper"].isna().all()
+    # Three seeds: one resample in nine draws a single seed three times, whose standard error
+    # is zero, so the family has no simultaneous interval, and no claim is made.
+    assert rows["family_ci_low"].isna().all()
+    assert rows.loc["needle_budget_5_shiv_minus_random", "largest_open"] == pytest.approx(
+        max(abs(rows.loc["needle_budget_5_shiv_minus_random", c]) for c in ("ci_low", "ci_high"))
+    )
     table = quantity_table(rows.reset_index())
-    assert "SHIV beats random" in table
+    assert "SHIV beats random on its own interval alone (no family-wise interval)" in table
     entry = BY_NAME["budget_needle"]
     results = pd.concat([pd.read_csv(p) for p in (tmp_path / "runs").rglob("results.csv")])
     text = kind_of(entry).report_text(entry, rows.reset_index(), out, results)
     assert "At 5 % of each roll-out, the best against random is SHIV, +0.233" in text
     assert "At 15 % of each roll-out, no selector is compared with random" in text
-    assert "Beating random (interval above zero): SHIV." in text
+    assert "Beating random on its own interval alone: SHIV." in text
+    assert "Without a family-wise interval no claim is made." in text
     assert kind_of(entry).ablation_numbers(frame) == {}
     assert kind_of(entry).ablation_cells(pd.Series(), pd.Series()) == ""
 
@@ -209,7 +222,48 @@ def test_the_report_says_plainly_where_no_selector_beats_random(tmp_path):
     aggregate("budget_needle", tmp_path / "runs", tmp_path)
     entry = BY_NAME["budget_needle"]
     text = kind_of(entry).report_text(entry, pd.DataFrame(), tmp_path, None)
-    assert text.count("No selector beats random at this budget.") == 2
+    assert text.count("No selector beats random at this budget, even on its own interval") == 2
+    # with a family-wise interval (from the summary's rows), the family-wise words
+    rows = pd.DataFrame(
+        {
+            "quantity": [quantity_name("needle", b, "shiv") for b in (0.05, 0.4)],
+            "family_ci_low": [-0.2, -0.3],
+            "family_ci_high": [0.25, 0.3],
+        }
+    )
+    text = kind_of(entry).report_text(entry, rows, tmp_path, None)
+    assert text.count("Family-wise, no selector beats random at this budget.") == 2
+    assert "no difference larger than +0.250 either way" in text
+    assert "no difference larger than +0.300 either way" in text
+
+
+def test_the_per_seed_file_gives_back_every_interval_against_random(tmp_path):
+    """``budget_<domain>_per_seed.csv`` holds what the differences against random are
+    computed from: on it, the same statistic and generator give the same value and interval
+    as ``budget_<domain>_vs_random.csv``, without the runs."""
+    frame = synthetic_frame(budgets=(0.05, 0.4))
+    rng = np.random.default_rng(7)
+    online = frame["iteration"] > 0
+    frame.loc[online, "cost"] += rng.normal(0, 0.5, online.sum())
+    write_runs(tmp_path / "runs", frame)
+    aggregate("budget_needle", tmp_path / "runs", tmp_path)
+    per_seed = pd.read_csv(tmp_path / "budget_needle_per_seed.csv")
+    versus = pd.read_csv(tmp_path / "budget_needle_vs_random.csv")
+    assert list(per_seed.columns[:3]) == ["selector", "budget", "seed"]
+    for _, row in versus.iterrows():
+        seeds = per_seed[
+            (per_seed["selector"] == row["selector"]) & (per_seed["budget"] == row["budget"])
+        ]
+        seeds = seeds.reset_index(drop=True)
+        assert paired_difference(seeds) == row["difference"]
+        assert seeds["difference"].mean() == pytest.approx(row["difference"])
+        (low,), (high,), _ = seed_bootstrap(
+            lambda picked, seeds=seeds: paired_difference(seeds, picked),
+            len(seeds),
+            bootstrap_rng(quantity_name("needle", row["budget"], row["selector"])),
+        )
+        assert (low, high) == (row["ci_low"], row["ci_high"])
+        assert row["largest_open"] == max(abs(low), abs(high))
 
 
 # --- real quick runs ----------------------------------------------------------------------
