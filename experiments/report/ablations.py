@@ -40,12 +40,15 @@ from shiv.experiments.artifacts.learning_curve import describe
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import (
     N_BOOT,
+    PAIRED_COLUMNS,
     bootstrap_rng,
+    largest_open,
+    paired_differences,
     random_control_difference,
-    verdict_against,
 )
-from shiv.experiments.numbers import fmt, num
+from shiv.experiments.numbers import DIFFERENCE, comparison_words, fmt, num
 from shiv.experiments.registry import LEARNING_CURVES
+from shiv.experiments.report.families import ABLATIONS_PER_SEED, comparison_families
 from shiv.params import is_finite_number
 
 
@@ -203,7 +206,30 @@ COLUMNS = [
     "random_ci_high",
     "random_n_seeds",
     "random_verdict",
+    "random_largest_open",
+    "random_family",
+    "random_family_size",
+    "random_family_ci_low",
+    "random_family_ci_high",
+    "random_family_largest_open",
+    "random_family_verdict",
 ]
+#: The family-wise numbers of an ablation row (:func:`with_families`).
+FAMILY_NUMBERS = (
+    "random_family_size",
+    "random_family_ci_low",
+    "random_family_ci_high",
+    "random_family_largest_open",
+)
+#: ``ablations_per_seed.csv``: per ablation, variant and seed, the paired difference of SHIV
+#: and its matched random control the row's ``shiv_minus_random`` is computed from.
+PER_SEED_COLUMNS = ["ablation", "artifact", "variant", *PAIRED_COLUMNS]
+#: The family-wise verdict of a default row: the default's own reading, on all of the main
+#: sweep's seeds, is the family member (``<domain>_shiv_minus_random``).
+NOT_A_MEMBER = (
+    "not a family member: this row is the default on the ablation's seeds; the default's "
+    "claim is <domain>_shiv_minus_random on all of the sweep's seeds"
+)
 #: The random columns' verdict where a row's control did not run (or its runs failed).
 NOT_RUN = "not run"
 #: Their verdict where the control ran but normalised performance is undefined.
@@ -252,11 +278,13 @@ def random_numbers(
     frame: pd.DataFrame, ablation: Ablation, variant: str, n_boot: int = N_BOOT
 ) -> dict[str, object]:
     """A row's SHIV minus its matched random control (normalised performance, paired by seed,
-    mean over the online iterations, bootstrap interval over seeds) and its verdict.
+    mean over the online iterations, bootstrap interval over seeds), the verdict of that
+    interval alone and the largest difference it leaves open.
 
     The default's interval draws from the main artifact's generator (the same quantity on
     the ablation's seeds, so with every seed it is the main artifact's interval); the
-    ablation's from a generator of its own.
+    ablation's from a generator of its own. The family-wise columns are filled where the
+    table is written (:func:`with_families`).
     """
     nan = float("nan")
     out: dict[str, object] = {
@@ -265,6 +293,7 @@ def random_numbers(
         "random_ci_high": nan,
         "random_n_seeds": 0,
         "random_verdict": NOT_RUN,
+        "random_largest_open": nan,
     }
     if not ablation.has_random_control:
         out["random_verdict"] = NO_CONTROL
@@ -287,10 +316,23 @@ def random_numbers(
             if not r["n_seeds"]
             else UNDEFINED
             if not is_finite_number(r["difference"])
-            else verdict_against(r["ci_low"], r["ci_high"], "SHIV", "random"),
+            else comparison_words(r["ci_low"], r["ci_high"], "SHIV", unit=DIFFERENCE),
+            "random_largest_open": largest_open(r["ci_low"], r["ci_high"]),
         }
     )
     return out
+
+
+def per_seed_numbers(frame: pd.DataFrame, ablation: Ablation, variant: str) -> pd.DataFrame:
+    """The paired differences per seed behind a row's ``shiv_minus_random``
+    (:data:`PER_SEED_COLUMNS`; none without a random control)."""
+    if not ablation.has_random_control or "random" not in set(frame.get("method", [])):
+        return pd.DataFrame(columns=PER_SEED_COLUMNS)
+    table = paired_differences(frame)
+    table.insert(0, "variant", variant)
+    table.insert(0, "artifact", ablation.artifact)
+    table.insert(0, "ablation", ablation.name)
+    return table[PER_SEED_COLUMNS]
 
 
 def headline_numbers(frame: pd.DataFrame, artifact: str) -> dict[str, object]:
@@ -304,7 +346,7 @@ def ablation_table(
     main_dirs: Mapping[str, Path], ablation_dirs: Mapping[str, Path]
 ) -> pd.DataFrame:
     """Two rows (``default``, ``ablation``) per ablation that has runs, in registry order."""
-    rows = []
+    rows, per_seed = [], []
     for ablation in ABLATIONS:
         if ablation.name not in ablation_dirs or ablation.artifact not in main_dirs:
             continue
@@ -324,13 +366,65 @@ def ablation_table(
                     **random_numbers(frame, ablation, variant),
                 }
             )
+            per_seed.append(per_seed_numbers(frame, ablation, variant))
     table = pd.DataFrame(rows, columns=COLUMNS)
+    table.attrs["per_seed"] = (
+        pd.concat(per_seed, ignore_index=True)
+        if per_seed
+        else pd.DataFrame(columns=PER_SEED_COLUMNS)
+    )
     return table
 
 
+def with_families(table: pd.DataFrame, families: pd.DataFrame) -> pd.DataFrame:
+    """``table`` with each ablation row's family-wise interval, from ``families``
+    (:func:`shiv.experiments.report.families.comparison_families`): the matched-control
+    family of its domain, ``random_family_verdict`` the verdict the report states. A default
+    row is not a family member (:data:`NOT_A_MEMBER`). A row ``families`` does not hold keeps
+    the family columns it has (``ablations.csv`` re-read without its per-seed file); one
+    without any says why it has no family-wise verdict."""
+    out = table.copy()
+    out.attrs = dict(table.attrs)
+    for column in ("random_family", "random_family_verdict"):
+        out[column] = [v if isinstance(v, str) else "" for v in out.get(column, [""] * len(out))]
+    for column in FAMILY_NUMBERS:
+        out[column] = out[column].astype(float) if column in out else float("nan")
+    by_name = families.set_index("comparison") if len(families) else None
+    for i, row in out.iterrows():
+        name = f"ablation_{row['ablation']}_shiv_minus_random"
+        if row["variant"] == "default":
+            out.loc[i, "random_family_verdict"] = NOT_A_MEMBER
+        elif by_name is not None and name in by_name.index:
+            f = by_name.loc[name]
+            out.loc[i, "random_family"] = f["family"]
+            out.loc[i, "random_family_size"] = f["family_size"]
+            out.loc[i, "random_family_ci_low"] = f["family_ci_low"]
+            out.loc[i, "random_family_ci_high"] = f["family_ci_high"]
+            out.loc[i, "random_family_largest_open"] = f["family_largest_open"]
+            out.loc[i, "random_family_verdict"] = comparison_words(
+                f["family_ci_low"], f["family_ci_high"], "SHIV"
+            )
+        elif not out.loc[i, "random_family_verdict"]:
+            out.loc[i, "random_family_verdict"] = (
+                "no family-wise interval (no per-seed differences saved)"
+                if is_finite_number(row["shiv_minus_random"])
+                else str(row["random_verdict"])
+            )
+    return out
+
+
 def write_ablation_table(table: pd.DataFrame, path: Path) -> Path:
-    """``ablations.csv``, atomically."""
-    return write_csv_atomic(table, path)
+    """``ablations.csv``, atomically, with each ablation row's family-wise interval; the
+    per-seed differences behind its rows (``table.attrs["per_seed"]``, as
+    :func:`ablation_table` leaves them) go to ``ablations_per_seed.csv`` beside it first, and
+    the matched-control families are computed from those and the learning-curve artifacts'
+    ``<fig>_random_per_seed.csv`` in the same folder."""
+    path = Path(path)
+    per_seed = table.attrs.get("per_seed")
+    if per_seed is not None:
+        write_csv_atomic(per_seed, path.parent / ABLATIONS_PER_SEED)
+    families = comparison_families(path.parent)
+    return write_csv_atomic(with_families(table, families)[COLUMNS], path)
 
 
 def to_markdown(table: pd.DataFrame) -> str:
@@ -360,11 +454,13 @@ def to_markdown(table: pd.DataFrame) -> str:
         "computed on the ablation's seeds. Methods an ablation does not re-run are reused from "
         "the main sweep. SHIV − random (matched): SHIV's normalised performance minus that of "
         "a random control asking as many states as that SHIV at every iteration of the same "
-        "seed, paired by seed and averaged over the online iterations, 95 % bootstrap "
-        "interval over seeds (default → ablation), then whether the ablation's selection "
-        "beats random. The default's control is the main sweep's; the ablation's is run "
-        "under the ablation's overrides except SHIV's own (`method.*`), so a reading that "
-        "changes the domain is compared with random on the same roll-outs.",
+        "seed, paired by seed and averaged over the online iterations, with each "
+        "comparison's 95 % bootstrap interval over seeds alone (default → ablation), then the "
+        "ablation's family-wise interval (simultaneous over its domain's matched-control "
+        "family: SHIV's own budget and every ablation reading) and whether, on it, the "
+        "ablation's selection beats random. The default's control is the main sweep's; the "
+        "ablation's is run under the ablation's overrides except SHIV's own (`method.*`), so "
+        "a reading that changes the domain is compared with random on the same roll-outs.",
     ]
     return "\n".join(lines)
 
@@ -382,17 +478,31 @@ def _difference(row: pd.Series) -> str:
     return f"{fmt(row['shiv_minus_random'], unit)}{interval}"
 
 
+def _text(row: pd.Series, key: str) -> str:
+    """A text cell of ``row`` ('' where absent or empty)."""
+    value = row.get(key)
+    return value if isinstance(value, str) else ""
+
+
 def random_cell(default: pd.Series, ablated: pd.Series) -> str:
-    """The table's "SHIV − random (matched)" cell: default → ablation, and the ablation's
-    verdict; Table I's row says why it has no control."""
-    verdict = str(ablated.get("random_verdict") or NOT_RUN)
+    """The table's "SHIV − random (matched)" cell: default → ablation (each interval alone),
+    then the ablation's family-wise interval and its verdict; Table I's row says why it has
+    no control."""
+    verdict = _text(ablated, "random_family_verdict") or _text(ablated, "random_verdict")
+    verdict = verdict or NOT_RUN
     if verdict == NO_CONTROL:
         return verdict
     if not is_finite_number(ablated.get("shiv_minus_random")):
         if _difference(default) == verdict:
             return f"{verdict} (both)"
         return f"{_difference(default)} → {verdict}"
-    return f"{_difference(default)} → {_difference(ablated)}: {verdict}"
+    low, high = ablated.get("random_family_ci_low"), ablated.get("random_family_ci_high")
+    family = (
+        f"; family-wise [{fmt(low, DIFFERENCE)}, {fmt(high, DIFFERENCE)}]"
+        if is_finite_number(low) and is_finite_number(high)
+        else ""
+    )
+    return f"{_difference(default)} → {_difference(ablated)}{family}: {verdict}"
 
 
 def eps_sentence(table: pd.DataFrame, artifact: str) -> str:

@@ -26,10 +26,12 @@ from shiv.experiments.report.ablations import COLUMNS as COLUMNS_ABLATIONS
 from shiv.experiments.report.ablations import (
     ablation_table,
     eps_sentence,
+    with_families,
     write_ablation_table,
 )
 from shiv.experiments.report.ablations import to_markdown as ablation_markdown
 from shiv.experiments.report.document import write_report
+from shiv.experiments.report.families import comparison_families
 from shiv.experiments.report.summary import COLUMNS, build_summary
 
 FIG6 = ("confidence", "mmd", "qbc", "novelty", "shiv", "ensemble", "safedagger", "knn")
@@ -160,9 +162,13 @@ def test_report_embeds_figures_and_compares_every_artifact(synthetic):
         assert f"](budget_{domain}.png)" in text
         assert f"## Equal-budget learning curves: {domain}" in text
     assert text.index("## Table I") < text.index("## Equal-budget learning curves: driving")
-    assert "Beating random (interval above zero):" in text
+    # three seeds per budget: no family-wise interval, so no claim at equal budgets
+    assert "Beating random on its own interval alone:" in text
+    assert "Without a family-wise interval no claim is made." in text
     assert "](fig6_query_selection_curves.png)" in text
-    assert "At equal budgets" in text
+    assert "Family-wise verdicts." in text and "driving, equal budgets: 24 comparisons" in text
+    assert "Claims and their confirmation." in text
+    assert (out / "claims.csv").is_file()
     assert "| sigma |" in text
     assert "scale=quick" in text
     assert "within our 95 % interval" in text or "outside our 95 % interval" in text
@@ -288,8 +294,19 @@ def test_every_ablation_row_is_compared_with_its_own_matched_random_control(synt
     assert "| none: " in next(x for x in md.splitlines() if "table1_sigma_r" in x)
     written = tmp_path / "ablations.csv"
     write_ablation_table(table, written)
-    again = ablation_markdown(pd.read_csv(written))
-    assert again == md
+    # written with the family-wise intervals, from the per-seed differences beside it
+    per_seed = pd.read_csv(tmp_path / "ablations_per_seed.csv")
+    readings = per_seed[per_seed["variant"] == "ablation"]
+    assert set(readings["ablation"]) == {"grasping_eps_code_a", "grasping_eps_quantile_0.9"}
+    again = pd.read_csv(written)
+    fw = again.set_index(["ablation", "variant"]).loc[("grasping_eps_code_a", "ablation")]
+    assert fw["random_family"] == "grasping_matched_control" and fw["random_family_size"] == 2
+    assert fw["random_family_verdict"] == "SHIV beats random"
+    assert ablation_markdown(again) == ablation_markdown(
+        with_families(table, comparison_families(tmp_path))
+    )
+    line = next(x for x in ablation_markdown(again).splitlines() if "grasping_eps_code_a |" in x)
+    assert "; family-wise [+0.167, +0.167]: SHIV beats random |" in line
 
 
 def test_an_ablations_random_control_is_skipped_when_its_runs_failed(tmp_path, monkeypatch, capsys):
