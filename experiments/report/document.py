@@ -22,7 +22,18 @@ from shiv.experiments.measures import MIN_RELATIVE_SPAN, N_BOOT
 from shiv.experiments.registry import ARTIFACTS, BY_NAME
 from shiv.experiments.report.ablations import eps_sentence
 from shiv.experiments.report.ablations import to_markdown as ablation_markdown
+from shiv.experiments.report.ablations import with_families as ablations_with_families
+from shiv.experiments.report.claims import (
+    CLAIMS_FILE,
+    CONFIRMATION_FILE,
+    claims,
+    held_on_fresh_seeds,
+    read_confirmation,
+    write_claims,
+)
+from shiv.experiments.report.families import comparison_families, families_paragraph
 from shiv.experiments.report.findings import findings_section
+from shiv.experiments.report.summary import with_families
 from shiv.experiments.report.wording import quantity_table
 
 SCALE_NOTE = {
@@ -77,6 +88,29 @@ def artifact_section(
     return "\n".join(parts) + "\n"
 
 
+def confirmation_paragraph(claims: pd.DataFrame, ran: bool) -> str:
+    """REPORT's paragraph on the claims and their check on fresh seeds."""
+    n = len(claims)
+    checked = claims["held"].isin(["held", "not held"]).sum() if n else 0
+    text = (
+        f"Claims and their confirmation. The claims (`{CLAIMS_FILE}`, {n} here) are SHIV "
+        "against random at its own budget in every domain, whatever its verdict, and every "
+        "comparison whose family-wise interval excludes zero. Each is checked on fresh "
+        "evaluation seeds, disjoint from the study's, by the same measure; it held where the "
+        'fresh comparison\'s own 95 % interval says what the claim says: for "beats", a '
+        'lower bound above zero; for "worse", an upper bound below zero; for "no '
+        'difference larger than B either way", an interval that includes zero and an '
+        "estimate within +-B. "
+    )
+    if not ran:
+        return text + (
+            f"The confirmation has not run for this report (no `{CONFIRMATION_FILE}`): every "
+            'claim says "not run".'
+        )
+    held = (claims["held"] == "held").sum()
+    return text + f"Here {checked} of the {n} claims were checked on fresh seeds; {held} held."
+
+
 def write_report(
     out_dir: str | Path,
     summary: pd.DataFrame,
@@ -86,14 +120,28 @@ def write_report(
     not_rerun: list[str] | None = None,
 ) -> Path:
     """Write ``REPORT.md`` into ``out_dir`` (atomically) for the artifacts in ``summary``:
-    the title and how to read it, the Findings
+    the title and how to read it (the intervals, the families of comparisons and their
+    simultaneous intervals, the claims' confirmation), the Findings
     (:func:`shiv.experiments.report.findings.findings_section`), the summary table, each
-    artifact's section, then the ablation table.
+    artifact's section, then the ablation table. Also writes ``claims.csv``
+    (:mod:`shiv.experiments.report.claims`), each claim held or not where ``out_dir`` has the
+    confirmation's ``confirmation.csv`` ("not run" otherwise).
+
+    The family-wise intervals are computed from the per-seed files in ``out_dir``
+    (:func:`shiv.experiments.report.families.comparison_families`) and put on ``summary`` and
+    ``ablations`` here, so a report can be re-aggregated from the files alone.
 
     ``not_rerun`` names the sweeps that failed in this reproduction: the report says so at
     the top, and their artifacts and summary rows are those of an earlier reproduction.
     """
     out = Path(out_dir)
+    families = comparison_families(out)
+    summary = with_families(summary, families)
+    if ablations is not None:
+        ablations = ablations_with_families(ablations, families)
+    confirmation = read_confirmation(out)
+    found = held_on_fresh_seeds(claims(summary, ablations, families), confirmation)
+    write_claims(found, out)
     sections = [
         "# Reproducing Laskey et al., ICRA 2016 (SHIV)",
         "",
@@ -118,6 +166,10 @@ def write_report(
         "resampled curves rise above the D0 policy, and its interval covers the uncertainty "
         "of the level too.",
         "",
+        families_paragraph(families),
+        "",
+        confirmation_paragraph(found, confirmation is not None),
+        "",
         SCALE_NOTE.get(scale, f"This report was produced at `scale={scale}`."),
         "",
         *(
@@ -130,7 +182,7 @@ def write_report(
             if not_rerun
             else []
         ),
-        findings_section(summary, ablations),
+        findings_section(summary, ablations, found),
         "## Summary",
         "",
         quantity_table(summary),

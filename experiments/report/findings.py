@@ -1,15 +1,17 @@
 """REPORT.md's opening "Findings": what the reproduction answers about the paper's question,
 whether SHIV's *selection* reduces the supervisor's burden, per domain.
 
-Every number is read from a row of ``summary.csv`` (named in the text) or of
-``ablations.csv``, with its 95 % interval; none is typed here. Per learning-curve domain:
-SHIV's query reduction against DAgger at its headline level (Sec. VI-A); SHIV against a
-random selector asking as many states at every iteration (its own budget); every selector
-against random at equal budgets (``<domain>_budget_<b>_<selector>_minus_random``, rows that
-exist only where the equal-budget sweeps ran: "not run" otherwise), which is best at each
-budget and whether any beats random; what the audit says g_s's and g_r's flags (Eq. 5) were
-worth against the base rate of truly risky states; and each ablation reading against its own
-matched random control. Then Fig. 6's best selector at equal budgets against random.
+Every number is read from a row of ``summary.csv`` (named in the text), ``ablations.csv`` or
+``claims.csv`` (:mod:`shiv.experiments.report.claims`), with its 95 % interval; none is typed
+here. Each learning-curve domain opens with a table of its claims (SHIV against random at its
+own budget, whatever its verdict, then every comparison whose family-wise interval excludes
+zero: the estimate, the family-wise interval, the verdict and whether it held on fresh seeds),
+then two or three sentences: SHIV's query reduction against DAgger at its headline level (Sec.
+VI-A), how many comparisons of each family differ from random family-wise and how many would
+on their own interval alone, and what the audit says g_s's and g_r's flags (Eq. 5) were worth
+against the base rate of truly risky states. Below them, collapsed, every comparison of the
+domain with both its intervals and, for each "no difference", the largest difference it
+leaves open. Then Fig. 6's best selector at equal budgets against random.
 """
 
 from __future__ import annotations
@@ -20,10 +22,12 @@ import pandas as pd
 
 from shiv.experiments.artifacts.outcomes import AUDIT_REASONS
 from shiv.experiments.artifacts.style import label
-from shiv.experiments.measures import NO_INTERVAL, verdict_against
-from shiv.experiments.numbers import fmt
+from shiv.experiments.measures import NO_INTERVAL
+from shiv.experiments.numbers import NOT_MEASURED, comparison_words, fmt
 from shiv.experiments.registry import ARTIFACTS, BY_NAME, Artifact
 from shiv.experiments.report.ablations import BY_NAME as ABLATIONS_BY_NAME
+from shiv.experiments.report.ablations import NOT_RUN
+from shiv.experiments.report.claims import claims as study_claims
 from shiv.params import is_finite_number
 
 #: The per-iteration budgets (percent of a roll-out's states) of the equal-budget curves.
@@ -84,19 +88,6 @@ def reduction_sentence(summary: pd.DataFrame, prefix: str) -> str:
     )
 
 
-def own_budget_sentence(summary: pd.DataFrame, prefix: str) -> str:
-    """SHIV against the random control asking as many states at every iteration."""
-    row = _row(summary, f"{prefix}_shiv_minus_random")
-    if not _measured(row):
-        done = "not run" if row is None else "not measured"
-        return f"against random at SHIV's own budget: {done} (`{prefix}_shiv_minus_random`)"
-    return (
-        "against a random selector asking as many states at every iteration, SHIV's normalised "
-        f"performance differs by {value(row)} (`{prefix}_shiv_minus_random`): "
-        f"{verdict_against(row['ci_low'], row['ci_high'], 'SHIV', 'random')}"
-    )
-
-
 def budget_rows(summary: pd.DataFrame, prefix: str, budget: int) -> dict[str, pd.Series]:
     """Selector -> its row of ``<prefix>_budget_<budget>_<selector>_minus_random``, in the
     order of :data:`SELECTORS` (others after, by name)."""
@@ -110,46 +101,152 @@ def budget_rows(summary: pd.DataFrame, prefix: str, budget: int) -> dict[str, pd
     return {s: found[s] for s in order}
 
 
-def against_random(low: object, high: object) -> str:
-    """Which side of 0 an interval of (selector - random) lies on, in a few words."""
+def _cell(low: object, high: object) -> str:
+    """``[low, high]`` as a difference, or ``n/a``."""
     if not (is_finite_number(low) and is_finite_number(high)):
-        return NO_INTERVAL
-    if low > 0:  # type: ignore[operator]
-        return "beats random"
-    if high < 0:  # type: ignore[operator]
-        return "below random"
-    return "no difference from random measurable"
+        return "n/a"
+    return f"[{fmt(low, DIFFERENCE)}, {fmt(high, DIFFERENCE)}]"  # type: ignore[arg-type]
 
 
-def equal_budget_sentence(summary: pd.DataFrame, prefix: str) -> str:
-    """At each equal budget: the best selector against random, and which beat random."""
-    budgets = ", ".join(f"{b}" for b in EQUAL_BUDGETS)
-    if not any(budget_rows(summary, prefix, b) for b in EQUAL_BUDGETS):
-        return f"at equal budgets ({budgets} % of each roll-out): not run"
-    parts = []
+def claims_table(claims: pd.DataFrame) -> str:
+    """The Markdown table of one domain's claims: what is compared, the estimate, the
+    family-wise interval, the verdict and whether it held on fresh seeds."""
+    lines = [
+        "| compared | estimate | family-wise 95 % interval | verdict | held on fresh seeds |",
+        "|---|---:|---:|---|---|",
+    ]
+    for _, c in claims.iterrows():
+        held = c["fresh_statement"] if isinstance(c.get("fresh_statement"), str) else ""
+        lines.append(
+            f"| {c['compared']} | {fmt(c['estimate'], DIFFERENCE)} "
+            f"| {_cell(c['family_ci_low'], c['family_ci_high'])} | {c['statement']} "
+            f"| {held or c['held']} |"
+        )
+    return "\n".join(lines)
+
+
+def _excludes_zero(low: object, high: object) -> bool:
+    """Whether an interval lies wholly on one side of zero (False without one)."""
+    if not (is_finite_number(low) and is_finite_number(high)):
+        return False
+    return bool(low > 0 or high < 0)  # type: ignore[operator]
+
+
+def _words(low: object, high: object, alone_low: object, alone_high: object, name: str) -> str:
+    """A comparison's verdict on its family-wise interval, or, labelled, on its own."""
+    if is_finite_number(low) and is_finite_number(high):
+        return comparison_words(low, high, name)  # type: ignore[arg-type]
+    alone = comparison_words(alone_low, alone_high, name)  # type: ignore[arg-type]
+    return f"{alone} on its own interval alone (no family-wise interval)"
+
+
+def comparisons(
+    summary: pd.DataFrame, prefix: str, ablations: pd.DataFrame | None, artifact: str
+) -> list[dict[str, object]]:
+    """Every comparison of a domain with random, in the report's order: SHIV at its own
+    budget, each equal-budget comparison by budget, each ablation reading; each with its
+    estimate, both intervals and its verdict (:func:`_words`)."""
+    out: list[dict[str, object]] = []
+
+    def add(group: str, what: str, est: object, alone: tuple, family: tuple, name: str) -> None:
+        measured = is_finite_number(est)
+        out.append(
+            {
+                "group": group,
+                "compared": what,
+                "estimate": est,
+                "alone": alone,
+                "family": family,
+                "verdict": _words(*family, *alone, name) if measured else NOT_MEASURED,
+                "measured": measured,
+                "differs": measured and _excludes_zero(*family),
+                "differs_alone": measured and _excludes_zero(*alone),
+            }
+        )
+
+    def family_of(row: pd.Series, low: str = "family_ci_low", high: str = "family_ci_high"):
+        return (row.get(low, float("nan")), row.get(high, float("nan")))
+
+    own = _row(summary, f"{prefix}_shiv_minus_random")
+    if own is not None:
+        add(
+            "own",
+            "SHIV at its own budget",
+            own["ours"],
+            (own["ci_low"], own["ci_high"]),
+            family_of(own),
+            "SHIV",
+        )
     for b in EQUAL_BUDGETS:
-        present = budget_rows(summary, prefix, b)
-        rows = {s: r for s, r in present.items() if _measured(r)}
-        if not rows:
-            parts.append(f"at {b} %: {'not measured' if present else 'not run'}")
+        for selector, r in budget_rows(summary, prefix, b).items():
+            add(
+                "budget",
+                f"{label(selector)} at {b} %",
+                r["ours"],
+                (r["ci_low"], r["ci_high"]),
+                family_of(r),
+                label(selector),
+            )
+    if ablations is not None and len(ablations) and "shiv_minus_random" in ablations:
+        rows = ablations[(ablations["artifact"] == artifact) & (ablations["variant"] == "ablation")]
+        for _, r in rows.iterrows():
+            if r["random_verdict"] == NOT_RUN:
+                continue
+            source = (
+                ABLATIONS_BY_NAME[r["ablation"]].source
+                if r["ablation"] in ABLATIONS_BY_NAME
+                else ""
+            )
+            add(
+                "ablation",
+                f"`{r['ablation']}`" + (f" ({source})" if source else ""),
+                r["shiv_minus_random"],
+                (r["random_ci_low"], r["random_ci_high"]),
+                family_of(r, "random_family_ci_low", "random_family_ci_high"),
+                "SHIV",
+            )
+    return out
+
+
+def comparisons_table(rows: list[dict[str, object]]) -> str:
+    """The collapsed table below a domain's claims: every comparison with both intervals."""
+    lines = [
+        "| compared with random | estimate | 95 % interval (this comparison alone) "
+        "| family-wise 95 % interval | verdict (family-wise) |",
+        "|---|---:|---:|---:|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['compared']} | {fmt(r['estimate'], DIFFERENCE)} | {_cell(*r['alone'])} "
+            f"| {_cell(*r['family'])} | {r['verdict']} |"
+        )
+    return "\n".join(lines)
+
+
+def counts_sentence(rows: list[dict[str, object]]) -> str:
+    """How many comparisons of each family differ from random family-wise, and how many would
+    on their own interval alone."""
+    parts = []
+    for group, name in (("budget", "equal-budget comparisons"), ("ablation", "ablation readings")):
+        of = [r for r in rows if r["group"] == group]
+        if not of:
             continue
-        best = max(rows, key=lambda s: float(rows[s]["ours"]))
-        best_label = label(best)
-        r = rows[best]
-        beating = [label(s) for s, x in rows.items() if x["ci_low"] > 0]
-        others = (
-            f"{len(beating)} of {len(rows)} selectors beat random ({', '.join(beating)})"
-            if beating
-            else f"no selector of {len(rows)} beats random"
-        )
-        parts.append(
-            f"at {b} %: best {best_label}, {value(r)}, {against_random(r['ci_low'], r['ci_high'])} "
-            f"(`{r['quantity']}`); {others}"
-        )
+        measured = [r for r in of if r["measured"]]
+        differ = [r for r in measured if r["differs"]]
+        alone = [r for r in measured if r["differs_alone"] and not r["differs"]]
+        text = f"{len(differ)} of the {len(of)} {name}"
+        if len(measured) < len(of):
+            text += f" ({len(of) - len(measured)} not measured)"
+        if alone:
+            text += f" ({len(alone)} more on their own intervals alone, not claims)"
+        parts.append(text)
+    if not parts:
+        return "No selector was compared with random at equal budgets or under an ablation"
     return (
-        "at equal budgets (every selector and random ask the same share of each roll-out; "
-        "normalised performance minus random's, paired by seed, mean over the online "
-        "iterations): " + "; ".join(parts)
+        "Family-wise, "
+        + " and ".join(parts)
+        + " differ from random; every other comparison finds no difference larger than "
+        "the bound its family-wise interval leaves open (below)"
     )
 
 
@@ -187,47 +284,33 @@ def audit_sentence(summary: pd.DataFrame, prefix: str) -> str:
     )
 
 
-def ablation_sentence(ablations: pd.DataFrame | None, artifact: str) -> str:
-    """Each ablation reading of ``artifact`` against its own matched random control ('' if
-    none has one)."""
-    if ablations is None or ablations.empty or "shiv_minus_random" not in ablations:
-        return ""
-    rows = ablations[(ablations["artifact"] == artifact) & (ablations["variant"] == "ablation")]
-    parts = []
-    for _, r in rows.iterrows():
-        if not is_finite_number(r["shiv_minus_random"]):
-            continue
-        source = (
-            ABLATIONS_BY_NAME[r["ablation"]].source if r["ablation"] in ABLATIONS_BY_NAME else ""
-        )
-        name = f"`{r['ablation']}`" + (f" ({source})" if source else "")
-        diff = fmt(r["shiv_minus_random"], DIFFERENCE)
-        parts.append(
-            f"{name} {diff}{_interval(r['random_ci_low'], r['random_ci_high'], DIFFERENCE)}: "
-            f"{r['random_verdict']}"
-        )
-    if not parts:
-        return ""
-    return (
-        "each reading of the ablation table against its own matched random control: "
-        + "; ".join(parts)
-    )
-
-
-def domain_finding(summary: pd.DataFrame, entry: Artifact, ablations: pd.DataFrame | None) -> str:
-    """One domain's bullet."""
+def domain_finding(
+    summary: pd.DataFrame,
+    entry: Artifact,
+    ablations: pd.DataFrame | None,
+    claims: pd.DataFrame | None = None,
+) -> str:
+    """One domain's Findings: its claims' table, two or three sentences, and every comparison
+    (collapsed)."""
     d = entry.prefix
-    sentences = [
-        reduction_sentence(summary, d),
-        own_budget_sentence(summary, d),
-        equal_budget_sentence(summary, d),
-        audit_sentence(summary, d),
-    ]
-    if text := ablation_sentence(ablations, entry.name):
-        sentences.append(text)
     figure = entry.title.split(":")[0]
-    body = ". ".join(s[0].upper() + s[1:] for s in sentences)
-    return f"- **{entry.domain.capitalize()}** ({figure}). {body}."
+    claims = study_claims(summary, ablations) if claims is None else claims
+    mine = claims[claims["domain"] == d]
+    rows = comparisons(summary, d, ablations, entry.name)
+    sentences = [reduction_sentence(summary, d), counts_sentence(rows), audit_sentence(summary, d)]
+    body = ". ".join(s[0].upper() + s[1:] for s in sentences) + "."
+    parts = [f"### {entry.domain.capitalize()} ({figure})", "", claims_table(mine), "", body]
+    if rows:
+        parts += [
+            "",
+            "<details><summary>Every comparison of the domain with random, with its interval "
+            "alone and its family's</summary>",
+            "",
+            comparisons_table(rows),
+            "",
+            "</details>",
+        ]
+    return "\n".join(parts) + "\n"
 
 
 def fig6_finding(summary: pd.DataFrame, entry: Artifact = BY_NAME["fig6_query_selection"]) -> str:
@@ -236,7 +319,7 @@ def fig6_finding(summary: pd.DataFrame, entry: Artifact = BY_NAME["fig6_query_se
     random = _row(summary, f"{p}_miss_auc_random")
     rows = {s: _row(summary, f"{p}_miss_auc_{s}") for s in entry.selectors}
     rows = {s: r for s, r in rows.items() if _measured(r)}
-    head = f"- **{entry.title.split(':')[0]}** (query selection on driving, equal budgets). "
+    head = f"### {entry.title.split(':')[0]} (query selection on driving, equal budgets)\n\n"
     if not rows or not _measured(random):
         done = "Not run" if random is None else "Not measured"
         return head + f"{done} (`{p}_miss_auc_<selector>`)."
@@ -246,26 +329,41 @@ def fig6_finding(summary: pd.DataFrame, entry: Artifact = BY_NAME["fig6_query_se
     return head + (
         f"Fewest truly risky states missed, averaged over the budgets: {best_label}, {value(r)} "
         f"(`{r['quantity']}`) against random's {fmt(random['ours'], random['unit'])} "
-        f"(`{p}_miss_auc_random`): {verdict_against(low, high, best_label, 'random')}."
+        f"(`{p}_miss_auc_random`): "
+        f"{comparison_words(low, high, best_label, unit='percentage points')} (on this "
+        "interval alone: Fig. 6's comparisons form no family)."
     )
 
 
-def findings_section(summary: pd.DataFrame, ablations: pd.DataFrame | None = None) -> str:
-    """The "## Findings" section: one bullet per learning-curve domain, then Fig. 6."""
+def findings_section(
+    summary: pd.DataFrame,
+    ablations: pd.DataFrame | None = None,
+    claims: pd.DataFrame | None = None,
+) -> str:
+    """The "## Findings" section: per learning-curve domain its claims and what they rest on
+    (:func:`domain_finding`), then Fig. 6. ``claims`` (:func:`shiv.experiments.report.claims.
+    claims`, with whether each held on fresh seeds) default to those of ``summary`` and
+    ``ablations``, none of them checked ("not run")."""
     scale = str(summary["scale"].iloc[0]) if "scale" in summary and len(summary) else "paper"
+    claims = study_claims(summary, ablations) if claims is None else claims
     lines = [
         "## Findings",
         "",
         "The paper's question: does SHIV's *selection* reduce the supervisor's burden, beyond "
-        "asking fewer states? Every number below is a row of `summary.csv` (named) or of "
-        "`ablations.csv`, with its 95 % interval; a comparison with random is positive "
-        "where the selector's policies come closer to the supervisor for the same labels.",
+        "asking fewer states? Each domain opens with its claims: SHIV against random at its "
+        "own budget (the paper's comparison, whatever its verdict), then every comparison with "
+        "random whose family-wise 95 % interval excludes zero (the families: see the opening "
+        "paragraph), each with whether it held on fresh evaluation seeds, disjoint from the "
+        "study's (`claims.csv`). A comparison is positive where the selector's policies come "
+        'closer to the supervisor for the same labels; "no difference larger than x either '
+        'way" is what its family-wise interval rules out. Every number is a row of '
+        "`summary.csv` (named), `ablations.csv` or `claims.csv`.",
         "",
     ]
     if scale != "paper":
         lines += [f"At `scale={scale}` these check the pipeline; they are not findings.", ""]
     for entry in ARTIFACTS:
         if entry.kind == "learning_curve":
-            lines.append(domain_finding(summary, entry, ablations))
+            lines.append(domain_finding(summary, entry, ablations, claims))
     lines.append(fig6_finding(summary))
     return "\n".join(lines) + "\n"
