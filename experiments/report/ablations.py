@@ -12,7 +12,10 @@ matched per iteration to the ablation's SHIV runs of the same seed, under the ab
 overrides that are not SHIV's (:attr:`Ablation.control_overrides`: a domain-changing
 ablation changes the roll-outs the control draws from), run into the ablation's directory.
 The table gives, per row, SHIV minus its random control (normalised performance, paired by
-seed, averaged over the online iterations) and whether the selection beats random. Table I's
+seed, averaged over the online iterations) with its interval alone, and, for each ablation
+reading, its family-wise interval (the domain's matched-control family,
+:mod:`shiv.experiments.report.families`) and whether on it the selection beats random; the
+per-seed differences go to ``ablations_per_seed.csv`` beside the table. Table I's
 ablation has none (:data:`NO_CONTROL`).
 
 At paper scale an ablation may use fewer seeds than its sweep where its cost demands

@@ -338,7 +338,8 @@ def confirmation_plan(
             ]
         else:
             budget = float("nan")
-            ablation = ABLATIONS_BY_NAME.get(str(claim["ablation"])) if claim["ablation"] else None
+            name = claim["ablation"] if isinstance(claim["ablation"], str) else ""
+            ablation = ABLATIONS_BY_NAME.get(name) if name else None
             shiv = list(ablation.overrides) if ablation is not None else []
             control = list(ablation.control_overrides) if ablation is not None else []
             runs = [
@@ -525,6 +526,16 @@ def write_claims(claims: pd.DataFrame, out_dir: str | Path) -> Path:
     return write_csv_atomic(claims[COLUMNS], Path(out_dir) / CLAIMS_FILE)
 
 
+def read_claims(out_dir: str | Path) -> pd.DataFrame:
+    """``claims.csv`` of ``out_dir`` (as :func:`write_report
+    <shiv.experiments.report.document.write_report>` left it), its text columns as text."""
+    text = ["claim", "domain", "kind", "compared", "selector", "ablation", "artifact", "family"]
+    text += ["verdict", "statement", "held", "fresh_statement"]
+    frame = pd.read_csv(Path(out_dir) / CLAIMS_FILE, dtype={c: str for c in text})
+    frame[text] = frame[text].fillna("")
+    return frame
+
+
 __all__ = [
     "CONFIRMATION_SEEDS",
     "claims",
@@ -533,6 +544,7 @@ __all__ = [
     "held",
     "held_on_fresh_seeds",
     "plan_runs",
+    "read_claims",
     "read_confirmation",
     "write_claims",
     "write_confirmation",

@@ -26,7 +26,9 @@ from shiv.experiments.report.claims import (
     held,
     held_on_fresh_seeds,
     plan_runs,
+    read_claims,
     statement,
+    write_claims,
     write_confirmation,
 )
 from shiv.experiments.report.document import write_report
@@ -123,6 +125,13 @@ def test_the_plan_runs_each_claim_and_shiv_at_its_own_budget_on_fresh_seeds(foun
     assert needle["n_seeds"] == 16 and needle["seeds"] == list(range(6000, 6016))
     # only decisive claims besides SHIV's own budget
     assert len(confirmation_plan(claims(summary_frame(families=False)))) == 3
+
+
+def test_the_plan_from_claims_csv_is_the_plan_from_the_frame(tmp_path, found):
+    write_claims(found, tmp_path)
+    assert str(confirmation_plan(read_claims(tmp_path))) == str(
+        confirmation_plan(found)
+    )  # NaN budgets
 
 
 def test_the_plan_says_what_the_size_buys_and_shares_random_runs():
