@@ -724,8 +724,9 @@ def simultaneous_intervals(
             defined = np.isfinite(star) & np.isfinite(star_se)
             row["boot_defined"] = float(defined.mean())
             tail = 100 * (1 - level) / 2
-            low = np.percentile(np.where(np.isfinite(star), star, -np.inf), tail)
-            high = np.percentile(np.where(np.isfinite(star), star, np.inf), 100 - tail)
+            with np.errstate(invalid="ignore"):  # inf - inf where the tail is undefined
+                low = np.percentile(np.where(np.isfinite(star), star, -np.inf), tail)
+                high = np.percentile(np.where(np.isfinite(star), star, np.inf), 100 - tail)
             if np.isfinite(low) and np.isfinite(high) and np.isfinite(estimate):
                 row["alone_low"], row["alone_high"] = float(low), float(high)
             row["in_family"] = bool(

@@ -54,6 +54,7 @@ from shiv.experiments.artifacts.style import LOOKS, label, ordered
 from shiv.experiments.io import load_results
 from shiv.experiments.measures import (
     N_BOOT,
+    NO_INTERVAL,
     PAIRED_COLUMNS,
     bootstrap_mean,
     bootstrap_rng,
@@ -454,10 +455,9 @@ def budget_sentence(versus: pd.DataFrame, budget: float) -> str:
         verdict = comparison_words(low, high, name, unit=DIFFERENCE)
     else:
         intervals = f"this comparison alone {alone}; no family-wise interval"
-        verdict = (
-            f"{comparison_words(best['ci_low'], best['ci_high'], name, unit=DIFFERENCE)} "
-            "on its own interval alone"
-        )
+        verdict = comparison_words(best["ci_low"], best["ci_high"], name, unit=DIFFERENCE)
+        if verdict != NO_INTERVAL:
+            verdict += " on its own interval alone"
     text = (
         f"{head}, the best against random is {name}, {fmt(best['difference'], UNIT)} "
         f"({int(best['n_seeds'])} seeds; {intervals}): {verdict}."

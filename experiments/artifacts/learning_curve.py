@@ -49,6 +49,7 @@ from shiv.experiments.io import load_results
 from shiv.experiments.measures import (
     LEVEL_CAP,
     N_BOOT,
+    NO_INTERVAL,
     PAPER_THRESHOLDS,
     THRESHOLD_GRID,
     bootstrap_rng,
@@ -420,10 +421,9 @@ def random_sentence(artifact: str, out_dir: Path, row: pd.Series | None = None) 
             f"{fmt(high, unit)}: {comparison_words(low, high, 'SHIV', unit=unit)}"
         )
     else:
-        verdict = (
-            f"{comparison_words(r['ci_low'], r['ci_high'], 'SHIV', unit=unit)} on its own "
-            "interval alone (no family-wise interval)"
-        )
+        verdict = comparison_words(r["ci_low"], r["ci_high"], "SHIV", unit=unit)
+        if verdict != NO_INTERVAL:
+            verdict += " on its own interval alone (no family-wise interval)"
     return (
         "Against the random control, which asks as many states as SHIV at every iteration of "
         "the same seed (measure: SHIV's normalised performance minus random's, paired by seed "

@@ -347,7 +347,13 @@ def confirmation_plan(
                 {"method": "random", "overrides": control, "matched_to": "shiv"},
             ]
         unit = SEED_NAMES.get(domain, "seeds")
-        why = f"{n} fresh {unit}, as many as the study's equal-budget sweep of the domain ran"
+        usual = CONFIRMATION_SEEDS.get(domain)
+        why = (
+            f"{n} fresh {unit}, as many as the study's equal-budget sweep of the domain ran"
+            if n == usual
+            else f"{n} fresh {unit} (the caller's choice; the study's equal-budget sweep ran "
+            f"{usual})"
+        )
         power = _power(claim, n)
         if claim["verdict"] in (BEATS, WORSE) and math.isfinite(power):
             why += (

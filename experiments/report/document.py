@@ -105,7 +105,8 @@ def confirmation_paragraph(claims: pd.DataFrame, ran: bool) -> str:
     if not ran:
         return text + (
             f"The confirmation has not run for this report (no `{CONFIRMATION_FILE}`): every "
-            'claim says "not run".'
+            'claim says "not run", or, where the claim itself is not measured (no family-wise '
+            "interval), that there is nothing to check."
         )
     held = (claims["held"] == "held").sum()
     return text + f"Here {checked} of the {n} claims were checked on fresh seeds; {held} held."

@@ -137,6 +137,8 @@ def _words(low: object, high: object, alone_low: object, alone_high: object, nam
     if is_finite_number(low) and is_finite_number(high):
         return comparison_words(low, high, name)  # type: ignore[arg-type]
     alone = comparison_words(alone_low, alone_high, name)  # type: ignore[arg-type]
+    if alone == NO_INTERVAL:
+        return alone
     return f"{alone} on its own interval alone (no family-wise interval)"
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import pandas as pd
 
 from shiv.experiments.artifacts.style import label
+from shiv.experiments.measures import NO_INTERVAL
 from shiv.experiments.numbers import NOT_MEASURED, against_paper, comparison_words, fmt
 from shiv.params import is_finite_number
 
@@ -51,7 +52,7 @@ def verdict(row: pd.Series) -> str:
     if family is not None:
         return comparison_words(*family, name, unit=unit)
     alone = comparison_words(row["ci_low"], row["ci_high"], name, unit=unit)
-    if q.startswith("fig6_"):
+    if q.startswith("fig6_") or alone == NO_INTERVAL:
         return alone
     return f"{alone} {ALONE}"
 

@@ -123,6 +123,7 @@ def test_the_plan_runs_each_claim_and_shiv_at_its_own_budget_on_fresh_seeds(foun
     chosen = confirmation_plan(found, seeds={"needle": range(6000, 6016)})
     needle = next(p for p in chosen if p["claim"] == "needle_shiv_minus_random")
     assert needle["n_seeds"] == 16 and needle["seeds"] == list(range(6000, 6016))
+    assert needle["why"].startswith("16 fresh starts (the caller's choice; the study's")
     # only decisive claims besides SHIV's own budget
     assert len(confirmation_plan(claims(summary_frame(families=False)))) == 3
 
