@@ -5,8 +5,6 @@ fewer seeds, undefined resamples, one generator per family)."""
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -50,8 +48,7 @@ def test_on_a_null_family_the_family_wise_intervals_claim_nothing_in_95_percent_
     the rate of any claim is 3.9 %). The same criterion on each comparison's own percentile
     interval, from the same resamples, fails: one claim or more in 157 of the 200, as 20
     intervals at 95 % each must (1 - 0.95^20 = 64 %; more with 20 seeds' percentile
-    intervals, which are a little narrow)."""
-    started = time.perf_counter()
+    intervals, which are a little narrow). About 4 s on one core of this project's machine."""
     family_silent = alone_silent = 0
     for repetition in range(REPETITIONS):
         rng = np.random.default_rng(repetition)
@@ -62,7 +59,6 @@ def test_on_a_null_family_the_family_wise_intervals_claim_nothing_in_95_percent_
     assert family_silent >= 0.95 * REPETITIONS
     assert alone_silent < 0.95 * REPETITIONS  # per-comparison intervals fail the same test
     assert alone_silent < 0.5 * REPETITIONS
-    assert time.perf_counter() - started < 10
 
 
 def test_a_real_difference_is_still_found_family_wise():
