@@ -219,6 +219,8 @@ def claims(
         for r in budget_rows:
             q = str(r["quantity"])
             values = _summary_values(r)
+            if not is_finite_number(values["estimate"]):
+                continue
             if _verdict(values["family_ci_low"], values["family_ci_high"]) not in (BEATS, WORSE):
                 continue
             percent = q.split("_")[2]

@@ -86,7 +86,12 @@ def with_families(summary: pd.DataFrame, families: pd.DataFrame) -> pd.DataFrame
         else:
             kept = pd.Series("" if text else float("nan"), index=out.index)
         if by_name is not None:
-            kept = kept.where(~held, out["quantity"].map(by_name[column]))
+            # a family's interval only beside a value: a row this summary did not measure (its
+            # sweep not in this reproduction) keeps none, whatever per-seed file is left beside
+            fresh = out["quantity"].map(by_name[column]).where(out["ours"].notna())
+            kept = kept.where(~held, fresh)
+            if text:
+                kept = kept.fillna("")
         out[column] = kept.astype(str if text else float)
     return out
 
