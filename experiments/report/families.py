@@ -200,7 +200,13 @@ def families_paragraph(families: pd.DataFrame) -> str:
         n, size = len(rows), int(rows["family_size"].iloc[0])
         c = rows["critical"].iloc[0]
         what = "equal budgets" if kind == EQUAL_BUDGET else "matched control"
-        crit = f"c = {c:.2f}" if np.isfinite(c) else "no interval: undefined on too many resamples"
-        held = f"{size} in the family" + ("" if size == n else f" ({n - size} not measured)")
+        crit = (
+            "no interval: no comparison has one of its own"
+            if size == 0
+            else f"c = {c:.2f}"
+            if np.isfinite(c)
+            else "no interval: undefined on too many resamples"
+        )
+        held = f"{size} in the family" + ("" if size == n else f" ({n - size} without an interval)")
         parts.append(f"{domain}, {what}: {n} comparison{'s' if n != 1 else ''}, {held}, {crit}")
     return head + " Here: " + "; ".join(parts) + "."
