@@ -71,6 +71,10 @@ class Ablation:
     source: str = ""
     #: Whether the paper's scope runs it too (a reading the paper scope's Findings need).
     in_paper_scope: bool = False
+    #: Whether its SHIV against its matched control is a claim of the domain whatever its
+    #: verdict, beside SHIV's own (a reading of the comparison itself: the supervisor, the
+    #: stop rule), and so checked on fresh seeds.
+    always_claimed: bool = False
 
     @property
     def directory(self) -> str:
@@ -185,6 +189,7 @@ SUPERVISORS = (
         ("domain.env.search_centre_weight=0.25", "domain.env.search_depth=3"),
         methods=("dagger", "shiv"),
         source="the supervisor calibration's best DAgger",
+        always_claimed=True,
     ),
     Ablation(
         "grasping_all_iterations",
@@ -196,6 +201,7 @@ SUPERVISORS = (
         methods=("dagger", "shiv"),
         source="the stop rule, measured",
         in_paper_scope=True,
+        always_claimed=True,
     ),
 )
 TABLE1 = (

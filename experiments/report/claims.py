@@ -154,6 +154,60 @@ def _row(
     return row
 
 
+def _percent(quantity: str) -> float:
+    """The budget of ``<prefix>_budget_<b>_<selector>_minus_random``, in percent."""
+    return float(quantity.split("_budget_", 1)[1].split("_", 1)[0])
+
+
+def _budget_artifacts(domain: str) -> list[str]:
+    """The equal-budget artifacts of ``domain``: its own, then any other reading of it (e.g.
+    under another supervisor), in the registry's order."""
+    return [e.name for e in ARTIFACTS if e.kind == "equal_budget" and e.domain == domain]
+
+
+def _readings(ablations: pd.DataFrame | None, domain: str, always: bool) -> list[pd.Series]:
+    """The ablation rows of ``domain`` whose ablation is (``always``) or is not claimed
+    whatever its verdict (:attr:`~shiv.experiments.report.ablations.Ablation.always_claimed`)."""
+    if ablations is None or ablations.empty or "random_family_ci_low" not in ablations:
+        return []
+    rows = []
+    for _, a in ablations[ablations["variant"] == "ablation"].iterrows():
+        artifact = str(a["artifact"])
+        if artifact not in BY_NAME or BY_NAME[artifact].prefix != domain:
+            continue
+        ablation = ABLATIONS_BY_NAME.get(str(a["ablation"]))
+        if (ablation is not None and ablation.always_claimed) == always:
+            rows.append(a)
+    return rows
+
+
+def _always_claimed(a: pd.Series, domain: str) -> dict[str, object]:
+    """The claim of a reading of SHIV's own-budget comparison (the supervisor, the stop
+    rule): SHIV against its matched control under the reading, whatever its verdict."""
+    ablation = ABLATIONS_BY_NAME[str(a["ablation"])]
+    return _row(
+        f"ablation_{a['ablation']}_shiv_minus_random",
+        domain,
+        "own_budget",
+        f"SHIV vs random at its own budget under `{a['ablation']}` ({ablation.source})",
+        {
+            "estimate": a["shiv_minus_random"],
+            "ci_low": a["random_ci_low"],
+            "ci_high": a["random_ci_high"],
+            "family": a.get("random_family", ""),
+            "family_size": a.get("random_family_size"),
+            "family_ci_low": a["random_family_ci_low"],
+            "family_ci_high": a["random_family_ci_high"],
+            "selector": "shiv",
+            "artifact": str(a["artifact"]),
+            "ablation": str(a["ablation"]),
+            "n_seeds": a.get("random_n_seeds"),
+        },
+        "SHIV",
+        f"under {a['ablation']}",
+    )
+
+
 def _summary_values(row: pd.Series | None) -> dict[str, object]:
     if row is None:
         return {}
@@ -210,45 +264,51 @@ def claims(
                 "at its own budget",
             )
         )
-        budget_rows = [
-            r
-            for q, r in by_quantity.items()
-            if q.startswith(f"{domain}_budget_") and q.endswith("_minus_random")
-        ]
-        budget_rows.sort(key=lambda r: float(str(r["quantity"]).split("_")[2]))
-        for r in budget_rows:
-            q = str(r["quantity"])
-            values = _summary_values(r)
-            if not is_finite_number(values["estimate"]):
-                continue
-            if _verdict(values["family_ci_low"], values["family_ci_high"]) not in (BEATS, WORSE):
-                continue
-            percent = q.split("_")[2]
-            selector = q.split("_budget_", 1)[1].removesuffix("_minus_random").split("_", 1)[1]
-            rows.append(
-                _row(
-                    q,
-                    domain,
-                    "equal_budget",
-                    f"{label(selector)} vs random at {percent} % of each roll-out",
-                    {
-                        **values,
-                        "selector": selector,
-                        "budget": float(percent) / 100,
-                        "artifact": f"budget_{domain}",
-                        "ablation": "",
-                    },
-                    label(selector),
-                    f"at {percent} %",
-                )
+        rows += [_always_claimed(a, domain) for a in _readings(ablations, domain, True)]
+        for budget_artifact in _budget_artifacts(domain):
+            prefix = BY_NAME[budget_artifact].prefix
+            where = (
+                ""
+                if prefix == domain
+                else f" ({BY_NAME[budget_artifact].title.split(': ', 1)[-1]})"
             )
+            budget_rows = [
+                r
+                for q, r in by_quantity.items()
+                if q.startswith(f"{prefix}_budget_") and q.endswith("_minus_random")
+            ]
+            budget_rows.sort(key=lambda r: _percent(str(r["quantity"])))
+            for r in budget_rows:
+                q = str(r["quantity"])
+                values = _summary_values(r)
+                if not is_finite_number(values["estimate"]):
+                    continue
+                verdict = _verdict(values["family_ci_low"], values["family_ci_high"])
+                if verdict not in (BEATS, WORSE):
+                    continue
+                tail = q.split("_budget_", 1)[1].removesuffix("_minus_random")
+                percent, selector = tail.split("_", 1)
+                rows.append(
+                    _row(
+                        q,
+                        domain,
+                        "equal_budget",
+                        f"{label(selector)} vs random at {percent} % of each roll-out{where}",
+                        {
+                            **values,
+                            "selector": selector,
+                            "budget": float(percent) / 100,
+                            "artifact": budget_artifact,
+                            "ablation": "",
+                        },
+                        label(selector),
+                        f"at {percent} %",
+                    )
+                )
         if ablations is None or ablations.empty or "random_family_ci_low" not in ablations:
             continue
-        readings = ablations[ablations["variant"] == "ablation"]
-        for _, a in readings.iterrows():
+        for a in _readings(ablations, domain, False):
             artifact = str(a["artifact"])
-            if artifact not in BY_NAME or BY_NAME[artifact].prefix != domain:
-                continue
             low, high = a["random_family_ci_low"], a["random_family_ci_high"]
             if _verdict(low, high) not in (BEATS, WORSE):
                 continue

@@ -252,6 +252,29 @@ def counts_sentence(rows: list[dict[str, object]]) -> str:
     )
 
 
+def readings_sentence(claims: pd.DataFrame, domain: str) -> str:
+    """Whether SHIV's verdict against random at its own budget changes under the domain's
+    readings of that comparison (another supervisor, every iteration run): '' if none ran."""
+    mine = claims[(claims["domain"] == domain) & (claims["kind"] == "own_budget")]
+    own = mine[mine["ablation"].fillna("").astype(str) == ""]
+    readings = mine[mine["ablation"].fillna("").astype(str) != ""]
+    if own.empty or readings.empty:
+        return ""
+    base = own.iloc[0]
+    parts = []
+    for _, r in readings.iterrows():
+        ablation = ABLATIONS_BY_NAME.get(str(r["ablation"]))
+        what = ablation.source if ablation is not None and ablation.source else r["ablation"]
+        if r["verdict"] == NOT_MEASURED or base["verdict"] == NOT_MEASURED:
+            change = "cannot be compared (not measured)"
+        elif r["verdict"] == base["verdict"]:
+            change = f"the same verdict as the default's ({base['verdict']})"
+        else:
+            change = f"another verdict than the default's ({r['verdict']}, not {base['verdict']})"
+        parts.append(f"under `{r['ablation']}` ({what}) SHIV against random gives {change}")
+    return "; ".join(parts)
+
+
 def _against_base_rate(row: pd.Series) -> str:
     """Where an enrichment's interval lies against 1, the base rate."""
     low, high = row["ci_low"], row["ci_high"]
@@ -299,7 +322,10 @@ def domain_finding(
     claims = study_claims(summary, ablations) if claims is None else claims
     mine = claims[claims["domain"] == d]
     rows = comparisons(summary, d, ablations, entry.name)
-    sentences = [reduction_sentence(summary, d), counts_sentence(rows), audit_sentence(summary, d)]
+    sentences = [reduction_sentence(summary, d), counts_sentence(rows)]
+    if readings := readings_sentence(claims, d):
+        sentences.append(readings)
+    sentences.append(audit_sentence(summary, d))
     body = ". ".join(s[0].upper() + s[1:] for s in sentences) + "."
     parts = [f"### {entry.domain.capitalize()} ({figure})", "", claims_table(mine), "", body]
     if rows:
