@@ -167,7 +167,7 @@ def grid_points_of(plans: list[SweepPlan], preparer: Preparer) -> dict[str, list
 class Aggregator:
     """Aggregates each artifact as soon as every job of its own sweep (and random control)
     is done, and keeps what the report needs: the artifacts done, the ablations' directories,
-    the stages that failed."""
+    the stages that failed. A confirmation's jobs are compared later, by the claims."""
 
     def __init__(self, plans: list[SweepPlan], graph: Graph, out: Path, say: object) -> None:
         self.out, self.say = out, say
@@ -175,8 +175,7 @@ class Aggregator:
         self.ablation_sweeps = {p.ablation: p.sweep_dir for p in plans if p.kind == "ablation"}
         self.members: dict[str, set[str]] = {}
         for job in graph.jobs:
-            key = f"ablation:{job.ablation}" if job.ablation else job.artifact
-            self.members.setdefault(key, set()).add(job.id)
+            self.members.setdefault(job.group or job.artifact, set()).add(job.id)
         self.settled: dict[str, str] = {}
         self.done: dict[str, Path] = {}
         self.ablation_dirs: dict[str, Path] = {}
@@ -187,9 +186,9 @@ class Aggregator:
         self.settled[job.id] = settled.status
         if settled.status in ("failed", "skipped") and job.stage not in self.failed:
             self.failed.append(job.stage)
-        key = f"ablation:{job.ablation}" if job.ablation else job.artifact
+        key = job.group or job.artifact
         members = self.members[key]
-        if not all(m in self.settled for m in members):
+        if key.startswith("confirmation:") or not all(m in self.settled for m in members):
             return
         if any(self.settled[m] not in ("done", "reused") for m in members):
             self.say(f"reproduce: {key} not aggregated: some of its runs did not finish")
@@ -215,6 +214,7 @@ def reproduce(
     ablations: bool | None = None,
     cache: bool = True,
     pictures: bool = False,
+    confirm: bool | None = None,
 ) -> int:
     """Run a scope's jobs, aggregate and report. Returns 0, 1 if a job failed, 3 if another
     reproduction holds ``out``, 130 when interrupted.
@@ -225,7 +225,9 @@ def reproduce(
     work the methods of a seed share from ``<out>/cache`` (:mod:`shiv.app.cache`; the
     results are the same without it). ``pictures``: each run draws its own pictures too
     (``pictures=true``; nothing of the reproduction reads them, and at quick scale they took
-    more of a run's time than the run: off by default).
+    more of a run's time than the run: off by default). ``confirm``: after the study, check
+    its claims on fresh seeds (:mod:`shiv.experiments.pipeline.confirmation`; default: in the
+    whole ``study`` scope).
     """
     if scale not in SCALES:
         raise ValueError(f"scale={scale!r} is not allowed: one of {SCALES}")
@@ -267,7 +269,8 @@ def reproduce(
         )
         return 3
     try:
-        return _reproduce_locked(plans, out, scale, scope, launcher, workers, progress)
+        confirmed = scope == "study" and only is None if confirm is None else confirm
+        return _reproduce_locked(plans, out, scale, scope, launcher, workers, progress, confirmed)
     finally:
         lock.release()
 
@@ -284,6 +287,7 @@ def _reproduce_locked(
     launcher: str,
     workers: int,
     progress: bool | None,
+    confirm: bool = False,
 ) -> int:
     from hydra import initialize_config_module
 
@@ -296,36 +300,53 @@ def _reproduce_locked(
     previous = signal.signal(signal.SIGTERM, _raise_on_sigterm)
     register_configs()
     pool = None
+    statuses: dict[str, str] = {}
     try:
         with initialize_config_module(config_module="shiv.conf", version_base="1.3"):
             preparer = Preparer()
-            graph = build_graph(plans, grid_points_of(plans, preparer))
-            with Progress(
-                len(graph.jobs),
-                description=f"reproduce ({scope}, {scale})",
-                disable=None if progress is None else not progress,
-            ) as bar:
-                aggregator = Aggregator(plans, graph, out, bar.write)
-                running: dict[str, str] = {}
 
-                def settled(s: Settled) -> None:
-                    _record(records, s)
-                    running.pop(s.job.id, None)
-                    if s.status == "failed":
-                        error = str(s.outcome.get("error", "")).strip().splitlines()
-                        bar.write(f"reproduce: {s.job.id} FAILED: {error[0] if error else ''}")
-                    bar.settle(s.status == "done", list(running.values()))
-                    aggregator.settle(s)
+            def settle_all(stages: list[SweepPlan], what: str) -> Aggregator:
+                nonlocal pool
+                graph = build_graph(stages, grid_points_of(stages, preparer))
+                with Progress(
+                    len(graph.jobs),
+                    description=f"reproduce ({what}, {scale})",
+                    disable=None if progress is None else not progress,
+                ) as bar:
+                    aggregator = Aggregator(stages, graph, out, bar.write)
+                    running: dict[str, str] = {}
 
-                pool = executor(launcher, workers)
-                queue = RunQueue(
-                    graph,
-                    _Tracking(pool, running, graph),
-                    settled,
-                    preparer,
-                    on_tick=lambda: (records.heartbeat(), bar.tick()),
+                    def settled(s: Settled) -> None:
+                        _record(records, s)
+                        running.pop(s.job.id, None)
+                        if s.status == "failed":
+                            lines = str(s.outcome.get("error", "")).strip().splitlines()
+                            bar.write(f"reproduce: {s.job.id} FAILED: {lines[0] if lines else ''}")
+                        bar.settle(s.status == "done", list(running.values()))
+                        aggregator.settle(s)
+
+                    if pool is None:
+                        pool = executor(launcher, workers)
+                    queue = RunQueue(
+                        graph,
+                        _Tracking(pool, running, graph),
+                        settled,
+                        preparer,
+                        on_tick=lambda: (records.heartbeat(), bar.tick()),
+                    )
+                    statuses.update(queue.run())
+                return aggregator
+
+            aggregator = settle_all(plans, scope)
+            if aggregator.done:
+                write_outputs(
+                    out, aggregator.done, scale, aggregator.ablation_dirs, aggregator.failed
                 )
-                statuses = queue.run()
+            if confirm and aggregator.done:
+                _confirm(out, scale, plans, settle_all)
+                write_outputs(
+                    out, aggregator.done, scale, aggregator.ablation_dirs, aggregator.failed
+                )
     except KeyboardInterrupt:
         if pool is not None:
             pool.close(kill=True)
@@ -341,9 +362,7 @@ def _reproduce_locked(
             pool.close()
         signal.signal(signal.SIGTERM, previous)
     failed = aggregator.failed
-    if aggregator.done:
-        write_outputs(out, aggregator.done, scale, aggregator.ablation_dirs, failed)
-    else:
+    if not aggregator.done:
         print(f"reproduce: no sweep completed; {out} is left as it was", file=sys.stderr)
     code = 1 if any(s in ("failed", "skipped") for s in statuses.values()) else 0
     records.close_attempt(time.perf_counter() - started, code)
@@ -360,6 +379,43 @@ def _reproduce_locked(
             file=sys.stderr,
         )
     return code
+
+
+def _confirm(out: Path, scale: str, plans: list[SweepPlan], settle_all: object) -> None:
+    """The confirmation on fresh seeds of the claims the study's report made
+    (:mod:`shiv.experiments.pipeline.confirmation`): their runs as one more queue, their
+    fresh comparisons written to ``confirmation.csv``, which the report then reads."""
+    from shiv.experiments.pipeline.confirmation import (
+        confirmation_frames,
+        confirmation_stages,
+        fresh_seeds,
+    )
+    from shiv.experiments.report.claims import (
+        CONFIRMATION_SEEDS,
+        confirmation_plan,
+        confirmation_results,
+        read_claims,
+        write_confirmation,
+    )
+
+    claims = read_claims(out)
+    plan = confirmation_plan(
+        claims, CONFIRMATION_SEEDS, seeds=fresh_seeds(CONFIRMATION_SEEDS, scale)
+    )
+    if not plan:
+        return
+    root = out / "sweeps"
+    extra = next((p.overrides for p in plans if p.kind == "main"), [])
+    extra = [o for o in extra if o.startswith(("cache_dir=", "pictures="))]
+    stages = confirmation_stages(plan, claims, scale, root, extra)
+    print(
+        f"reproduce: the confirmation of {len(plan)} claims on fresh seeds, "
+        f"{sum(s.n_runs for s in stages)} runs",
+        file=sys.stderr,
+    )
+    settle_all(stages, "confirmation")
+    frames = confirmation_frames(plan, claims, root, scale)
+    write_confirmation(confirmation_results(plan, frames), out)
 
 
 class _Tracking:
@@ -461,6 +517,11 @@ def main(argv: list[str] | None = None) -> int:
         f"(default: reuse it from <out>/{CACHE_DIR}; the results are the same)",
     )
     parser.add_argument(
+        "--no-confirmation",
+        action="store_true",
+        help="skip the study's confirmation of its claims on fresh seeds",
+    )
+    parser.add_argument(
         "--pictures",
         action="store_true",
         help="each run also draws its own pictures (nothing of the reproduction reads them)",
@@ -481,6 +542,7 @@ def main(argv: list[str] | None = None) -> int:
             ablations=False if args.no_ablations else None,
             cache=not args.no_cache,
             pictures=args.pictures,
+            confirm=False if args.no_confirmation else None,
         )
     except ValueError as err:
         print(f"reproduce: {err}", file=sys.stderr)

@@ -46,6 +46,8 @@ class Job:
     point: tuple[float, ...] = ()
     #: The ablation of an ablation stage's job ('' otherwise).
     ablation: str = ""
+    #: Its stage's group ('': a paper sweep; ``ablation:<name>``; ``confirmation:<key>``).
+    group: str = ""
 
     @property
     def is_grid(self) -> bool:
@@ -80,14 +82,20 @@ def job_id(plan: SweepPlan, params: Mapping[str, str]) -> str:
     return f"{plan.name}:" + ",".join(f"{k}={v}" for k, v in params.items())
 
 
+#: The stage kind a random control's kind is matched to.
+MATCHED_KIND = {
+    "random": "main",
+    "ablation_random": "ablation",
+    "confirmation_random": "confirmation",
+}
+
+
 def _matched(plan: SweepPlan, plans: Sequence[SweepPlan]) -> SweepPlan:
-    """The stage whose SHIV runs a random control stage is matched to."""
-    want = "main" if plan.kind == "random" else "ablation"
+    """The stage whose SHIV runs a random control stage is matched to: of the same artifact
+    and group, of the kind it matches."""
+    want = MATCHED_KIND[plan.kind]
     for other in plans:
-        same = other.artifact == plan.artifact and (
-            want == "main" or other.ablation == plan.ablation
-        )
-        if other.kind == want and same:
+        if other.kind == want and other.artifact == plan.artifact and other.group == plan.group:
             return other
     raise ValueError(f"stage {plan.name} has no stage whose SHIV runs it matches")
 
@@ -111,7 +119,7 @@ def build_graph(
     """
     jobs: list[Job] = []
     for plan in plans:
-        matched = _matched(plan, plans) if plan.kind in ("random", "ablation_random") else None
+        matched = _matched(plan, plans) if plan.kind in MATCHED_KIND else None
         for params in plan.jobs:
             jid = job_id(plan, params)
             after: list[str] = []
@@ -130,6 +138,7 @@ def build_graph(
                         dict(params),
                         point=(float(sigma), float(sigma_r)),
                         ablation=plan.ablation,
+                        group=plan.group,
                     )
                 )
                 after.append(point_id)
@@ -144,6 +153,7 @@ def build_graph(
                     dict(params),
                     tuple(after),
                     ablation=plan.ablation,
+                    group=plan.group,
                 )
             )
     return Graph(jobs)

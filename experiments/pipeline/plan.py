@@ -47,6 +47,10 @@ class SweepPlan:
     kind: str = "main"
     #: The ablation an ``ablation`` or ``ablation_random`` stage belongs to.
     ablation: str = ""
+    #: What a random control stage is matched within: the stage of the same artifact and
+    #: group whose SHIV runs it matches (``""``: the paper sweeps; ``ablation:<name>``;
+    #: ``confirmation:<key>``).
+    group: str = ""
     #: The sweeper's parameters of every job (e.g. ``{"method": "shiv", "seed": "2"}``).
     jobs: list[dict[str, str]] = field(default_factory=list)
 
@@ -72,6 +76,7 @@ def plan_sweep(
     more: tuple[str, ...] = (),
     directory: str | None = None,
     n_seeds: int | None = None,
+    set_params: dict[str, str] | None = None,
 ) -> SweepPlan:
     """The launch of sweep ``name`` at ``scale`` below ``root``.
 
@@ -81,6 +86,8 @@ def plan_sweep(
     ``methods`` replaces the sweep's method list, ``more`` adds overrides to every job,
     ``directory`` (default ``name``) is the sweep's directory below ``root/<scale label>``,
     and ``n_seeds`` (at most the run's seed count) runs only the first ``n_seeds`` seeds.
+    ``set_params`` sets sweeper parameters last (e.g. ``{"seed": "2000,2001"}`` for seeds of
+    one's own, ``{"method.budget": "0.15"}`` for one budget of a budget sweep).
     """
     spec = compose_sweep(name)
     params = dict(spec.params)
@@ -110,6 +117,9 @@ def plan_sweep(
             # The primary config too, so that method-specific overrides (e.g. the random
             # control's method.match_dir) apply to a config that has them.
             overrides.append(f"method={methods[0]}")
+    for key, value in (set_params or {}).items():
+        params[key] = str(value)
+        overrides.append(f"hydra.sweeper.params.{key}='{value}'")
     if spec.aggregates:
         overrides.append("~hydra.callbacks.aggregate")
     job_list = jobs(params)
@@ -166,6 +176,7 @@ def plan_ablation(
         n_seeds=n_seeds,
     )
     plan.name, plan.kind, plan.ablation = f"ablation:{ablation.name}", "ablation", ablation.name
+    plan.group = plan.name
     return plan
 
 
@@ -196,6 +207,7 @@ def plan_ablation_random_control(
     )
     plan.name, plan.kind = f"ablation:{ablation.name}+random", "ablation_random"
     plan.ablation = ablation.name
+    plan.group = f"ablation:{ablation.name}"
     return plan
 
 
