@@ -47,8 +47,10 @@ COLUMNS = (
     *(f"share_{p}" for p in PHASES),
     "share_other",
 )
-#: The kinds of the ablations' stages, which the table counts under ``ablations``.
+#: The kinds of the ablations' stages, which the table counts under ``ablations``, and of
+#: the confirmation's, under ``confirmation``.
 ABLATION_KINDS = ("ablation", "ablation_random")
+CONFIRMATION_KINDS = ("confirmation", "confirmation_random")
 
 
 def run_seconds(run_dir: Path) -> float:
@@ -108,6 +110,7 @@ def job_rows(out: Path) -> pd.DataFrame:
         for stage, kind in zip(last["stage"], last["kind"], strict=True)
     ]
     last.loc[last["kind"].isin(ABLATION_KINDS), "artifact"] = "ablations"
+    last.loc[last["kind"].isin(CONFIRMATION_KINDS), "artifact"] = "confirmation"
     seconds, phases = [], []
     for row in last.itertuples(index=False):
         if row.kind == GRID:
