@@ -19,12 +19,14 @@ import json
 import logging
 from functools import cache
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from omegaconf import DictConfig, OmegaConf
 
-import shiv
 from shiv.app.bookkeeping import BOOKKEEPING
+from shiv.app.code_identity import NOT_RUN_CODE as NOT_RUN_CODE  # re-exported
+from shiv.app.code_identity import code_fingerprint
+from shiv.app.code_identity import run_code_files as run_code_files  # re-exported
 from shiv.app.results import RESULTS_FILE
 from shiv.atomic import write_text_atomic
 
@@ -69,40 +71,46 @@ def __getattr__(name: str) -> dict[str, str]:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-#: Subpackages of ``shiv`` that compute no run's results: the configs (their values enter the
-#: fingerprint resolved, :func:`config_fingerprint`) and the reproduction layer, which
-#: launches and aggregates runs. A wheel ships both inside ``shiv/``; an editable install maps
-#: them from ``conf/`` and ``experiments/``. Leaving them out gives the same fingerprint
-#: either way.
-NOT_RUN_CODE = ("conf", "experiments")
+#: The config nodes whose schema is derived from the constructor their ``_target_`` names
+#: (:mod:`shiv.app.config`): the selector's and the environment's.
+CONSTRUCTOR_NODES = (("method",), ("domain", "env"))
 
 
-def run_code_files(root: Path) -> list[Path]:
-    """The Python sources below the package directory ``root`` that compute a run's results:
-    all but those of :data:`NOT_RUN_CODE`, in a fixed order."""
-    return sorted(
-        path for path in root.rglob("*.py") if path.relative_to(root).parts[0] not in NOT_RUN_CODE
-    )
+def normal_numbers(resolved: dict[str, Any]) -> dict[str, Any]:
+    """``resolved`` (a resolved config, changed in place and returned) with one form for each
+    number a constructor takes as a float: an int given for a parameter annotated as a float
+    (and no int) becomes that float, as OmegaConf turns ``method.nu=1`` into 1.0 for a float
+    field. Such parameters are typed ``Any`` in the schema only because they also take a
+    string (``sigma`` takes ``auto``, ``eps`` ``median``), so ``method.sigma=200`` composes as
+    the int 200 where the domain's default is the float 200.0: the same run, which must have
+    one fingerprint (Table I's sigma 200 is Fig. 3's SHIV run). Only the nodes of
+    :data:`CONSTRUCTOR_NODES` and only their float parameters
+    (:func:`shiv.app.signatures.float_parameters`) are touched: elsewhere an int and a float
+    may mean different things (a scikit-learn estimator's ``max_features=1`` is one feature,
+    ``1.0`` all of them)."""
+    from shiv.app.signatures import float_parameters
 
-
-@cache
-def code_fingerprint() -> str:
-    """A hash of the source of the code that computes a run's results (the library and the
-    application, :func:`run_code_files`), the same in an editable and in a wheel install."""
-    root = Path(shiv.__file__).parent
-    digest = hashlib.sha256()
-    for path in run_code_files(root):
-        digest.update(path.relative_to(root).as_posix().encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()
+    for path in CONSTRUCTOR_NODES:
+        node: Any = resolved
+        for key in path:
+            node = node.get(key) if isinstance(node, dict) else None
+        if not (isinstance(node, dict) and isinstance(node.get("_target_"), str)):
+            continue
+        for key in float_parameters(node["_target_"]) & node.keys():
+            if type(node[key]) is int:
+                node[key] = float(node[key])
+    return resolved
 
 
 def config_fingerprint(cfg: DictConfig) -> str:
     """A short stable hash of the result-relevant resolved config and of the code (Hydra's
-    own ``hydra`` node, present while Hydra resolves the run directory, left out)."""
+    own ``hydra`` node, present while Hydra resolves the run directory, left out), numbers
+    in their normal form (:func:`normal_numbers`: ``method.sigma=200`` is the domain's
+    200.0)."""
     keys = [k for k in cfg if k not in BOOKKEEPING and k != "hydra"]
     resolved = OmegaConf.to_container(OmegaConf.masked_copy(cfg, keys), resolve=True)
-    text = json.dumps({"config": resolved, "code": code_fingerprint()}, sort_keys=True, default=str)
+    config = normal_numbers(resolved)
+    text = json.dumps({"config": config, "code": code_fingerprint()}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

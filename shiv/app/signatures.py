@@ -6,7 +6,7 @@ few defaults: :mod:`shiv.app.config`). Importing those classes loads scikit-lear
 Gymnasium, OpenCV and pymunk, 2-3 s on this project's machine, which ``shiv-run --help``,
 ``--cfg job`` and a mistyped override would pay before saying anything. So the signatures
 of shiv's own classes are kept in a cache file, keyed by a hash of every Python source file
-of the installed package (:func:`shiv.app.run_identity.code_fingerprint`): any change to
+of the installed package (:func:`shiv.app.code_identity.code_fingerprint`): any change to
 the code gives another key, and the first command after it imports the classes and writes
 the file again. :func:`class_stub` gives, for a cached class, a stand-in that answers
 ``inspect.signature``, ``typing.get_type_hints(cls.__init__)``, ``__name__`` and
@@ -53,7 +53,7 @@ def cache_dir() -> Path | None:
 
 @cache
 def _cache_file() -> Path | None:
-    from shiv.app.run_identity import code_fingerprint
+    from shiv.app.code_identity import code_fingerprint
 
     folder = cache_dir()
     if folder is None:
@@ -234,6 +234,34 @@ def class_stub(target: str) -> type:
         with contextlib.suppress(_Unrepresentable):
             _store(target, describe(cls))
     return cls
+
+
+def _admits(hint: Any, kind: type) -> bool:
+    """Whether a value of type ``kind`` fits the annotation ``hint`` (``Any``: it does)."""
+    if hint is Any or hint is kind:
+        return True
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        return any(_admits(arg, kind) for arg in typing.get_args(hint))
+    return False
+
+
+@cache
+def float_parameters(target: str) -> frozenset[str]:
+    """The constructor parameters of the class ``target`` names that take a float but no int
+    (e.g. SHIV's ``sigma: float`` and ``eps: float | str | None``): an int given for one of
+    them stands for that float, as an OmegaConf float field would convert it. Empty where the
+    class cannot be found or has no type hints (a scikit-learn estimator: there ``1`` and
+    ``1.0`` may mean different things, e.g. ``max_features``)."""
+    try:
+        cls = class_stub(target)
+        hints = typing.get_type_hints(cls.__init__)
+    except Exception:  # noqa: BLE001 - an unknown class has no float parameters to speak of
+        return frozenset()
+    return frozenset(
+        name
+        for name, hint in hints.items()
+        if name != "return" and hint is not Any and _admits(hint, float) and not _admits(hint, int)
+    )
 
 
 #: The library classes :mod:`shiv.app.config` takes defaults from (and builds in ``validate``).
