@@ -152,16 +152,25 @@ class SharedWork:
         return True, entry["value"]
 
 
-def shared_work(cfg: DictConfig) -> SharedWork | None:
-    """The cache of ``cfg``'s shared work, or None when it is off (``cache_dir: null``) or
-    a person labels or demonstrates (their answers are never replayed to another run)."""
+def shared_directory(cfg: DictConfig) -> Path | None:
+    """Where ``cfg``'s shared work is kept (``cache_dir``), or None when the cache is off
+    (``cache_dir: null``) or a person labels or demonstrates (their answers are never
+    replayed to another run)."""
     directory = cfg.get("cache_dir")
     if directory is None:
         return None
     supervisor = (cfg.get("supervisor") or {}).get("name", "scripted")
     if supervisor != "scripted" or cfg.get("demonstrator", "scripted") != "scripted":
         return None
-    return SharedWork(Path(str(directory)), shared_key(cfg))
+    return Path(str(directory))
+
+
+def shared_work(cfg: DictConfig) -> SharedWork | None:
+    """The cache of ``cfg``'s shared work, or None where :func:`shared_directory` is."""
+    directory = shared_directory(cfg)
+    return None if directory is None else SharedWork(directory, shared_key(cfg))
+
+
 
 
 def compute_here(part: str, compute: Callable[[], T]) -> T:

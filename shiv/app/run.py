@@ -44,6 +44,7 @@ from shiv.app.run_identity import (
     why_unfinished,
     write_manifest,
 )
+from shiv.app.run_store import adopt_finished, finished_runs
 from shiv.atomic import write_csv_atomic
 from shiv.domains.base import ShivEnv
 from shiv.evaluation import supervisor_evaluation
@@ -111,6 +112,8 @@ def run(
     fingerprint = config_fingerprint(cfg)
     if cfg.resume and (done := reuse_finished(cfg, out, fingerprint)) is not None:
         return done
+    if cfg.resume and (done := adopt_elsewhere(cfg, out, fingerprint)) is not None:
+        return done
     checkpoint = prepare_run_dir(out, fingerprint, keep_checkpoint=bool(cfg.resume))
     cfg, chosen = resolve_bandwidths(cfg, out)
     started = time.perf_counter()
@@ -128,6 +131,7 @@ def run(
     ended_by = "iterations" if len(history) == int(cfg.iterations) + 1 else "stop_cost"
     write_manifest(out, fingerprint, len(results), ended_by)
     checkpoint.unlink(missing_ok=True)
+    record_finished(cfg, out, fingerprint)
     log.info("%s", run_summary(cfg, results, getattr(env, "cost_unit", "cost")))
     env.close()
     return results
@@ -151,10 +155,29 @@ def reuse_finished(cfg: DictConfig, out: Path, fingerprint: str) -> pd.DataFrame
         return None
     log.info("%s already holds a finished run of this config; not recomputed", out)
     mark_reused(out, fingerprint)
+    record_finished(cfg, out, fingerprint)
     log.info("%s", run_summary(cfg, done, cost_unit(done) or "cost"))
     if cfg.pictures and not (out / RUN_PICTURE).is_file():
         draw_best_effort(out, lambda: plot_run(out / RESULTS_FILE, out / RUN_PICTURE))
     return done
+
+
+def adopt_elsewhere(cfg: DictConfig, out: Path, fingerprint: str) -> pd.DataFrame | None:
+    """The results of a finished run of this config in another directory, adopted into
+    ``out`` (:mod:`shiv.app.run_store`: the shared-work directory's index of finished runs),
+    or None when the cache is off or no other directory holds one."""
+    store = finished_runs(cfg)
+    source = store.find(fingerprint, besides=out) if store is not None else None
+    if source is None or not adopt_finished(source, out, fingerprint):
+        return None
+    return reuse_finished(cfg, out, fingerprint)
+
+
+def record_finished(cfg: DictConfig, out: Path, fingerprint: str) -> None:
+    """Name ``out`` in the index of finished runs (when the shared-work cache is on), so
+    another directory that needs the same run adopts it (:func:`adopt_elsewhere`)."""
+    if (store := finished_runs(cfg)) is not None:
+        store.record(fingerprint, out)
 
 
 def prepare_run_dir(out: Path, fingerprint: str, *, keep_checkpoint: bool) -> Path:
