@@ -1,7 +1,8 @@
 """``python -m shiv.experiments.compare A B``: do two reproductions hold the same results?
 
 Compares every file below two output directories of ``make reproduce-paper`` (or two sweep
-directories): byte for byte, and for CSVs value for value once the columns that record *how*
+directories): byte for byte, and for CSVs value for value (an int and a float of the same
+number agree) once the columns that record *how*
 a run went rather than *what* it found are set aside (wall-clock times, and ``config_hash``,
 which includes the code's fingerprint and so changes with any edit). Files that name the
 machine, the output path or the attempt are skipped: Hydra's ``.hydra/`` records,
@@ -22,6 +23,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 #: Columns that describe the run's circumstances, not its results.
@@ -62,7 +64,22 @@ def same_values(a: Path, b: Path, ignored: tuple[str, ...] = ()) -> bool:
     if list(fa.columns) != list(fb.columns):
         return False
     kept = [c for c in fa.columns if not is_circumstance(c)]
-    return fa[kept].equals(fb[kept])
+    return all(same_column(fa[c], fb[c]) for c in kept)
+
+
+def same_column(a: pd.Series, b: pd.Series) -> bool:
+    """Equal values, NaN where the other has NaN. A column of ints and one of floats agree
+    when they hold the same numbers: a parameter given as ``200`` in one run and ``200.0`` in
+    another is one value (``shiv.app.run_identity.normal_numbers``: the same run; a run
+    adopted from another directory keeps the other's spelling)."""
+    if a.equals(b):
+        return True
+    numbers = all(
+        pd.api.types.is_numeric_dtype(s) and not pd.api.types.is_bool_dtype(s) for s in (a, b)
+    )
+    if not numbers or len(a) != len(b) or a.dtype == b.dtype:
+        return False
+    return bool(np.array_equal(a.to_numpy(float), b.to_numpy(float), equal_nan=True))
 
 
 @dataclass

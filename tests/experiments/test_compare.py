@@ -55,3 +55,14 @@ def test_an_ignored_column_may_exist_on_one_side_only(tmp_path):
     assert not compare(tmp_path / "a", tmp_path / "b").agree
     assert compare(tmp_path / "a", tmp_path / "b", ("new_parameter",)).agree
     assert main([str(tmp_path / "a"), str(tmp_path / "b"), "--ignore-column", "new_parameter"]) == 0
+
+
+def test_an_int_and_a_float_of_the_same_number_agree_and_other_numbers_do_not(tmp_path):
+    write_run(tmp_path / "a", cost=[3.0, 1.0], seconds=[0.5, 0.7])
+    write_run(tmp_path / "b", cost=[3.0, 1.0], seconds=[0.5, 0.7])
+    write_run(tmp_path / "c", cost=[3.0, 1.0], seconds=[0.5, 0.7])
+    for root, sigma in (("a", [200, 200]), ("b", [200.0, 200.0]), ("c", [200.0, 200.5])):
+        csv = tmp_path / root / "sweeps" / "seed0" / "results.csv"
+        pd.read_csv(csv).assign(**{"method.sigma": sigma}).to_csv(csv, index=False)
+    assert compare(tmp_path / "a", tmp_path / "b").agree
+    assert not compare(tmp_path / "a", tmp_path / "c").agree
