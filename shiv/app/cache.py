@@ -6,8 +6,10 @@ costs (C_sup, and C_sup over the evaluation episodes), and iteration 0's roll-ou
 evaluation episodes and the audit's labels of that roll-out are the same for DAgger, SHIV,
 every random control, every budget and every bandwidth. Each is a *part* of an entry
 addressed by a hash of everything it can depend on: the resolved config without the method,
-the iteration count, the bandwidth search, Fig. 6's selector list and the bookkeeping keys,
-plus the source of the ``shiv`` package. Every domain reseeds its randomness at each
+the iteration count, which iterations are evaluated and whether they are audited, the
+bandwidth search, Fig. 6's selector list, the domain's kernel settings and SHIV defaults
+(only the selectors read them) and the bookkeeping keys, plus the source of the ``shiv``
+package. Every domain reseeds its randomness at each
 ``reset(seed=...)``, so a part computed by one run is the value every other run of the key
 would compute: results are identical with and without the cache.
 
@@ -46,19 +48,38 @@ T = TypeVar("T")
 CACHE_FORMAT = 1
 #: Top-level config keys the shared work does not depend on: what differs between the
 #: methods of a seed (``method`` and the bandwidth search behind ``method.sigma=auto``),
-#: how many iterations follow iteration 0, and Fig. 6's selector list (another experiment).
-NOT_SHARED = ("method", "iterations", "tune", "query_selection", "hydra")
+#: how many iterations follow iteration 0, which of them are evaluated (iteration 0 always
+#: is) and whether the roll-outs are audited (the audit's labels of iteration 0's roll-out
+#: are the supervisor's, whoever reads them), and Fig. 6's selector list (another
+#: experiment).
+NOT_SHARED = (
+    "method",
+    "iterations",
+    "eval_iterations",
+    "audit",
+    "tune",
+    "query_selection",
+    "hydra",
+)
+#: Keys of ``domain`` the shared work does not depend on: the selectors' kernel engine and
+#: SHIV's defaults (read only through ``method``). D0 and C_sup are the demonstrator's and
+#: the supervisor's, iteration 0's roll-out, evaluation episodes and audit labels those of
+#: the policy fitted on D0, which sees no kernel: so a kernel setting (the standardise-frozen
+#: ablations) reads the default's shared work.
+NOT_SHARED_DOMAIN = ("kernel", "sigma", "sigma_r", "eps")
 #: Smallest float64 array worth the float32 check.
 _NARROW_MIN_SIZE = 1024
 
 
 def shared_key(cfg: DictConfig) -> str:
     """The address of ``cfg``'s shared work: a hash of the resolved config outside
-    :data:`NOT_SHARED` and the bookkeeping keys (the scale's and the domain's iteration
-    counts left out too), with the code's fingerprint."""
+    :data:`NOT_SHARED`, :data:`NOT_SHARED_DOMAIN` and the bookkeeping keys (the scale's and
+    the domain's iteration counts left out too), with the code's fingerprint."""
     keys = [k for k in cfg if k not in BOOKKEEPING and k not in NOT_SHARED]
     resolved = OmegaConf.to_container(OmegaConf.masked_copy(cfg, keys), resolve=True)
     domain = resolved.get("domain") or {}
+    for key in NOT_SHARED_DOMAIN:
+        domain.pop(key, None)
     for sizes in (resolved.get("scale"), domain, domain.get("quick")):
         if isinstance(sizes, dict):
             sizes.pop("iterations", None)
@@ -169,8 +190,6 @@ def shared_work(cfg: DictConfig) -> SharedWork | None:
     """The cache of ``cfg``'s shared work, or None where :func:`shared_directory` is."""
     directory = shared_directory(cfg)
     return None if directory is None else SharedWork(directory, shared_key(cfg))
-
-
 
 
 def compute_here(part: str, compute: Callable[[], T]) -> T:

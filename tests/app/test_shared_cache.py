@@ -93,7 +93,7 @@ def test_a_damaged_entry_is_recomputed_with_one_log_line(compose_cfg, tmp_path, 
         "demo_episodes=3",
         "horizon=12",
         "eval_episodes=3",
-        "audit=false",
+        "eval_horizon=7",
         "scale.d_dtype=float32",
     ],
 )
@@ -103,10 +103,49 @@ def test_a_changed_domain_policy_or_d0_setting_misses(compose_cfg, override):
 
 @pytest.mark.parametrize(
     "override",
-    ["method=dagger", "method.sigma=3", "iterations=5", "cache_dir=/elsewhere", "resume=false"],
+    [
+        "method=dagger",
+        "method.sigma=3",
+        "iterations=5",
+        "cache_dir=/elsewhere",
+        "resume=false",
+        # What only the selectors read: the kernel engine and SHIV's domain defaults.
+        "domain.kernel.standardise=frozen",
+        "domain.kernel.min_scale=0.5",
+        "domain.sigma=3",
+        "domain.eps=quantile:0.9",
+        # Iteration 0's audit labels are the supervisor's, whoever reads them.
+        "audit=false",
+    ],
 )
 def test_the_method_iterations_and_bookkeeping_share_the_key(compose_cfg, override):
     assert shared_key(compose_cfg([*NEEDLE, override])) == shared_key(compose_cfg(NEEDLE))
+
+
+@pytest.mark.parametrize("base", [NEEDLE, DRIVING], ids=["needle", "driving"])
+def test_frozen_standardisation_reads_the_defaults_shared_work_and_equals_its_own_run(
+    compose_cfg, tmp_path, caplog, base
+):
+    cache = f"cache_dir={tmp_path / 'cache'}"
+    frozen = [*base, "method=shiv", "domain.kernel.standardise=frozen"]
+    alone = _run(compose_cfg, frozen, tmp_path / "frozen_off")
+    _run(compose_cfg, [*base, "method=shiv", cache], tmp_path / "default_on")
+    with caplog.at_level(logging.INFO, logger="shiv.app.cache"):
+        shared = _run(compose_cfg, [*frozen, cache], tmp_path / "frozen_on")
+    assert sorted(_reads(caplog)) == sorted(PARTS)
+    pd.testing.assert_frame_equal(_values(shared), _values(alone))
+
+
+def test_an_unaudited_run_shares_the_audited_ones_parts(compose_cfg, tmp_path, caplog):
+    cache = f"cache_dir={tmp_path / 'cache'}"
+    alone = _run(compose_cfg, [*NEEDLE, "method=dagger", "audit=false"], tmp_path / "off")
+    _run(compose_cfg, [*NEEDLE, "method=shiv", cache], tmp_path / "shiv_on")
+    with caplog.at_level(logging.INFO, logger="shiv.app.cache"):
+        shared = _run(
+            compose_cfg, [*NEEDLE, "method=dagger", "audit=false", cache], tmp_path / "on"
+        )
+    assert sorted(_reads(caplog)) == ["iteration0_eval", "iteration0_rollout", "start"]
+    pd.testing.assert_frame_equal(_values(shared), _values(alone))
 
 
 def test_the_cache_dir_is_no_part_of_a_runs_identity(compose_cfg, tmp_path):
