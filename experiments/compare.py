@@ -7,6 +7,7 @@ a run went rather than *what* it found are set aside (wall-clock times, and ``co
 which includes the code's fingerprint and so changes with any edit). Files that name the
 machine, the output path or the attempt are skipped: Hydra's ``.hydra/`` records,
 ``multirun.yaml``, the log files, the manifests (whose digests cover the time columns), the
+markers of a run reused or adopted from another directory (``.reused``, ``.adopted``), the
 shared-work cache and the time table (``timing.csv``).
 Exit status 0 when every compared file agrees, 1 otherwise, so a restructure or a refactor
 can be checked with one command::
@@ -32,7 +33,7 @@ CIRCUMSTANCE_COLUMNS = ("wall_time_s", "config_hash")
 #: shared-work cache, which holds no result of its own and exists only when it was on, and
 #: the time table, which holds only how long things took).
 SKIPPED_PARTS = ("logs", ".hydra", "cache")
-SKIPPED_NAMES = ("multirun.yaml", "manifest.json", "timing.csv")
+SKIPPED_NAMES = ("multirun.yaml", "manifest.json", "timing.csv", ".reused", ".adopted")
 
 
 def is_circumstance(column: str) -> bool:

@@ -23,6 +23,8 @@ def write_run(root, cost, seconds, code_hash="abc"):
 def test_times_code_hash_manifests_and_logs_do_not_count(tmp_path):
     write_run(tmp_path / "a", cost=[3.0, 1.0], seconds=[0.5, 0.7], code_hash="abc")
     write_run(tmp_path / "b", cost=[3.0, 1.0], seconds=[0.9, 0.1], code_hash="def")
+    for marker in (".reused", ".adopted"):  # a run reused or adopted: how, not what
+        (tmp_path / "b" / "sweeps" / "seed0" / marker).write_text("def\n")
     result = compare(tmp_path / "a", tmp_path / "b")
     assert result.agree
     assert [p.name for p in result.same_but_times] == ["results.csv"]
