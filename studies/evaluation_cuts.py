@@ -46,8 +46,10 @@ the same before and after. If either fails, the cut is not made.
 
 **Rule 2: evaluation episodes.** A domain's ``eval_episodes`` is cut from today's k0 (driving
 2, grasping 10) to the smallest candidate k whose band on development seeds is within 5 % of
-k0's: band(k) <= 1.05 x band(k0), for DAgger and for SHIV alike. If no candidate passes, k0
-stays. Candidates: driving 1; grasping 1, 2, 3, 4, 5, 6, 7, 8 and 9. Measured as follows:
+k0's: band(k) <= 1.05 x band(k0), for DAgger and for SHIV alike. A band that is undefined
+(C_base - C_sup too small to normalise by) or 0 while k0's is not (a measurement that does
+not vary between seeds says nothing) fails. If no candidate passes, k0 stays. Candidates:
+driving 1; grasping 1, 2, 3, 4, 5, 6, 7, 8 and 9. Measured as follows:
 
 * Seeds: fresh development tracks and trials 5200-5219 (20 each), never used to choose
   anything before; never an evaluation seed.
@@ -155,10 +157,9 @@ def run_one(domain: str, method: str, seed: int, out: Path) -> pd.DataFrame:
     frame["run_dir"] = str(run_dir)
     frame["ended_by"] = read_manifest(run_dir)["ended_by"]
     sup = pd.read_csv(supervisor)["cost"].to_numpy(float)
-    for i, cost in enumerate(sup):
-        frame[f"supervisor_{EPISODE}{i}"] = cost
+    columns = {f"supervisor_{EPISODE}{i}": cost for i, cost in enumerate(sup)}
     del results
-    return frame
+    return pd.concat([frame, pd.DataFrame(columns, index=frame.index)], axis=1)
 
 
 def with_k_episodes(frame: pd.DataFrame, k: int) -> pd.DataFrame:
@@ -188,6 +189,15 @@ def band(frame: pd.DataFrame) -> float:
     return float(per_iteration.mean())
 
 
+def passes(width: float, reference: float) -> bool:
+    """Rule 2: within 5 % of today's band, defined, and not 0 where today's is not."""
+    if not (np.isfinite(width) and np.isfinite(reference)):
+        return False
+    if width == 0 and reference > 0:
+        return False
+    return bool(width <= TOLERANCE * reference)
+
+
 def table(frames: dict[tuple[str, str], pd.DataFrame]) -> pd.DataFrame:
     """One row per domain, method and number of episodes: the band, its ratio to today's and
     whether it passes; then the verdict per domain (the smallest k passing for both methods)."""
@@ -211,7 +221,7 @@ def table(frames: dict[tuple[str, str], pd.DataFrame]) -> pd.DataFrame:
                         "band": width,
                         "band_today": reference,
                         "ratio": width / reference,
-                        "passes": bool(width <= TOLERANCE * reference),
+                        "passes": passes(width, reference),
                         "eval_share_of_iterations_today": eval_share,
                     }
                 )
