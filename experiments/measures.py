@@ -111,8 +111,23 @@ EVAL_COLUMNS = {"cost": "eval_cost", "supervisor_cost": "supervisor_eval_cost"}
 
 
 def has_evaluation(frame: pd.DataFrame) -> bool:
-    """Whether every row of ``frame`` carries the evaluation columns (:data:`EVAL_COLUMNS`)."""
-    return all(c in frame and frame[c].notna().all() for c in EVAL_COLUMNS.values())
+    """Whether every row of ``frame`` carries the evaluation columns (:data:`EVAL_COLUMNS`),
+    but the iterations a run evaluated by design only at its ends left out
+    (``eval_iterations=ends``: iteration 0 and the last one evaluated, the others NaN; what
+    reads them, Table I, reads only those)."""
+    columns = list(EVAL_COLUMNS.values())
+    if not all(c in frame for c in columns):
+        return False
+    measured = frame[columns].notna().all(axis=1)
+    if "eval_iterations" in frame:
+        skipped = (
+            (frame["eval_iterations"] == "ends")
+            & (frame["iteration"] > 0)
+            & frame["eval_cost"].isna()
+            & frame["supervisor_eval_cost"].notna()
+        )
+        measured |= skipped
+    return bool(measured.all())
 
 
 def measured_costs(frame: pd.DataFrame) -> pd.DataFrame:

@@ -46,6 +46,9 @@ from shiv.supervisor import LabelRequest, Supervisor, stack_controls
 
 log = logging.getLogger(__name__)
 
+#: Which iterations the evaluation episodes score: every one, or the first and the last.
+EVAL_ITERATIONS = ("all", "ends")
+
 #: What the learner calls on a domain beyond Gymnasium's ``reset`` and ``step``.
 ENV_METHODS = ("get_state", "set_state", "expert_action", "episode_cost")
 
@@ -163,6 +166,13 @@ class OnlineLearner:
         ``timings["eval"]``. 0: none (the learning roll-out's ``cost`` only).
     eval_horizon : int >= 1 or None
         Steps per evaluation episode (None: ``horizon``).
+    eval_iterations : "all" (default) or "ends"
+        Which iterations' policies the evaluation episodes score: every one, or only
+        iteration 0 (the D0 policy: C_base) and the last (where learning ends: the
+        ``iterations``-th, or the one the stop rule ends at), for a measurement that reads
+        only those (paper Table I: the final performance). The others' ``measures`` lack
+        the ``eval_*`` numbers (NaN in results.csv); nothing else changes, since no
+        evaluation feeds the learning.
     reference_cost : float or None
         The supervisor's cost (C_sup), shown beside the policy's in the log line, with the
         env's ``cost_unit`` (e.g. ``iteration 2/6: cost 3 crashes (supervisor 1.2), ...``).
@@ -199,6 +209,7 @@ class OnlineLearner:
         audit: bool = False,
         eval_episodes: int = 0,
         eval_horizon: int | None = None,
+        eval_iterations: str = "all",
         reference_cost: float | None = None,
         shared: Callable[[str, Callable[[], Any]], Any] | None = None,
     ) -> None:
@@ -218,6 +229,7 @@ class OnlineLearner:
         self.audit = audit
         self.eval_episodes = eval_episodes
         self.eval_horizon = eval_horizon
+        self.eval_iterations = eval_iterations
         self.reference_cost = reference_cost
         self.shared = shared
 
@@ -375,8 +387,11 @@ class OnlineLearner:
                     derive_seed(self.seed, "rollout", k),
                 ),
             )
+        done = k == self.iterations or (
+            self.stop_cost is not None and trajectory.cost <= self.stop_cost
+        )
         measures: dict[str, float] = {}
-        if self.eval_episodes:
+        if self.eval_episodes and (self.eval_iterations == "all" or k == 0 or done):
             with clock("eval"):
                 evaluation = self._once(
                     k,
@@ -391,9 +406,6 @@ class OnlineLearner:
                 )
             measures.update(evaluation_measures(evaluation))
         train_loss = surrogate_loss(policy, rounds.X, rounds.U)
-        done = k == self.iterations or (
-            self.stop_cost is not None and trajectory.cost <= self.stop_cost
-        )
         result = IterationResult(
             iteration=k,
             states_labeled=supervisor.queries,
@@ -500,6 +512,7 @@ class OnlineLearner:
             bool(self.audit),
             self.eval_episodes,
             self.eval_horizon,
+            self.eval_iterations,
             identity(self.estimator),
             identity(self.selector),
             type(self.env).__qualname__,
@@ -520,6 +533,10 @@ class OnlineLearner:
         check_int(self.eval_episodes, "eval_episodes", low=0)
         if self.eval_horizon is not None:
             check_int(self.eval_horizon, "eval_horizon", low=1)
+        if self.eval_iterations not in EVAL_ITERATIONS:
+            raise InvalidParameterError(
+                "eval_iterations", self.eval_iterations, f"one of {EVAL_ITERATIONS}"
+            )
         check_env(self.env)
         check_selector(self.selector)
         check_budget(self.budget, self.selector)

@@ -9,6 +9,10 @@ defaults:
   - common/artifact
   - override /domain: grasping
 
+# What the curves read (studies/evaluation_cuts.py, rule 1): every iteration's evaluation; no
+# audit.
+audit: false
+
 hydra:
   sweep:
     subdir: ${method.name}/budget${method.budget}/seed${seed}

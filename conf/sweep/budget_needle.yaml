@@ -10,6 +10,10 @@ defaults:
   - common/artifact
   - override /domain: needle
 
+# What the curves read (studies/evaluation_cuts.py, rule 1): every iteration's evaluation; no
+# audit.
+audit: false
+
 hydra:
   sweep:
     subdir: ${method.name}/budget${method.budget}/seed${seed}

@@ -10,6 +10,11 @@ defaults:
   - common/artifact
   - override /domain: driving
 
+# What the figure reads (studies/evaluation_cuts.py, rule 1): every iteration's evaluation of
+# every method, and the audit of SHIV's runs only (the audit rows and the Findings' audit
+# sentence); DAgger's and the random control's audits are read by nothing.
+audit: ${shiv_method_in:shiv}
+
 hydra:
   sweeper:
     params:

@@ -5,10 +5,12 @@
 # search the product of the domain's two grids (shiv.app.tune.default_grid; fewer values at
 # scale=quick) on the development trial given by the seed (5000: tune.seed follows it, never an
 # evaluation seed). The run that follows learns with the chosen pair on that same trial for as
-# many iterations as one grid trial (tune.iterations), with one evaluation episode and no
-# audit: the search is the measurement, the run its record (sigma_chosen and sigma_r_chosen
-# in results.csv, the grid table as sigma_grid.csv beside it). The paper's values stay the
-# defaults of every other sweep.
+# many iterations as one grid trial (tune.iterations), with one evaluation episode of
+# iteration 0's and the last policy only (eval_iterations: ends) and no audit: the search is
+# the measurement, the run its record (sigma_chosen and sigma_r_chosen in results.csv, the grid
+# table as sigma_grid.csv beside it), and the artifact reads nothing else
+# (studies/evaluation_cuts.py, rule 1). The paper's values stay the defaults of every other
+# sweep.
 #   shiv-run -m sweep=sigma_procedure hydra/launcher=joblib
 defaults:
   - common/artifact
@@ -21,6 +23,7 @@ tune:
   seed: ${seed}
 iterations: ${tune.iterations}
 eval_episodes: 1
+eval_iterations: ends
 audit: false
 pictures: false
 

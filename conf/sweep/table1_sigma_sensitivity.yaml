@@ -8,6 +8,12 @@ defaults:
   - override /domain: driving
   - override /method: shiv
 
+# What Table I reads (studies/evaluation_cuts.py, rule 1): iteration 0's evaluation (C_base)
+# and the last one's (the final performance), C_sup, iteration 0's flags and the last
+# iteration's labels; no audit. The other iterations' eval_* columns are NaN.
+eval_iterations: ends
+audit: false
+
 hydra:
   sweep:
     subdir: sigma${method.sigma}/seed${seed}

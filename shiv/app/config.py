@@ -325,6 +325,11 @@ class ScaleConfig(ScaleSizes):
 
 EXPERIMENTS = ("learn", "query_selection")
 
+#: Which iterations the evaluation episodes score (``eval_iterations``): every one, or
+#: iteration 0 and the last; the learner's ``shiv.learner.EVAL_ITERATIONS`` (not imported:
+#: reading a config loads no science library).
+EVAL_ITERATIONS = ("all", "ends")
+
 #: Who labels and who demonstrates: a program, or a person at the window (shiv.human).
 ORACLES = ("scripted", "human")
 
@@ -384,8 +389,12 @@ class RunConfig:
     """The top-level config of ``shiv-run``.
 
     ``eval_episodes`` (>= 1) evaluation episodes of ``eval_horizon`` steps score each
-    iteration's policy; ``audit`` labels every roll-out state for the record (never with a
-    human supervisor). ``cache_dir``: where the work every method of a seed shares (D0,
+    iteration's policy (``eval_iterations: all``) or only iteration 0's and the last one's
+    (``ends``: all that Table I reads); ``audit`` labels every roll-out state for the record
+    (never with a human supervisor). A paper sweep sets both to what its artifact reads
+    (docs/reproduction.md, "What each sweep computes"): e.g. Fig. 3-5 audit SHIV's runs only,
+    ``audit: ${shiv_method_in:shiv}`` (true when ``method.name`` is one of those named).
+    ``cache_dir``: where the work every method of a seed shares (D0,
     C_sup, iteration 0's roll-out, evaluation and audit labels) is kept and reused, keyed
     by everything it depends on (:mod:`shiv.app.cache`; results are the same either way,
     so it is not part of a run's identity); null (default): no cache.
@@ -408,6 +417,7 @@ class RunConfig:
     demo_horizon: int = SI("${scale.demo_horizon}")
     eval_episodes: int = SI("${scale.eval_episodes}")
     eval_horizon: int | None = SI("${domain.eval_horizon}")
+    eval_iterations: str = "all"
     audit: bool = True
     progress: bool = True
     pictures: bool = True
@@ -447,6 +457,13 @@ def packaged_policies() -> dict[str, str]:
     return dict(sorted(kinds.items()))
 
 
+def method_in(*names: str, _root_: Any) -> bool:
+    """``${shiv_method_in:a,b}``: whether the run's method (``method.name``) is one of those
+    named, so that a sweep computes something for some of its methods only (Fig. 3-5 audit
+    SHIV's runs, the only ones whose audit an artifact reads)."""
+    return str(OmegaConf.select(_root_, "method.name")) in {str(n) for n in names}
+
+
 def register_configs(method_dirs: typing.Iterable[Any] = ()) -> None:
     """Store every schema in Hydra's ConfigStore (called before ``hydra.main`` composes).
 
@@ -457,6 +474,7 @@ def register_configs(method_dirs: typing.Iterable[Any] = ()) -> None:
         METHOD_SCHEMAS.update(method_schemas(directory))
     OmegaConf.register_new_resolver("shiv_options", config_options, replace=True)
     OmegaConf.register_new_resolver("shiv_bookkeeping", lambda: list(BOOKKEEPING), replace=True)
+    OmegaConf.register_new_resolver("shiv_method_in", method_in, replace=True)
     cs = ConfigStore.instance()
     from shiv.app.run_identity import register_run_id_resolver
 

@@ -380,9 +380,11 @@ def human_supervisor(cfg: DictConfig) -> bool:
 
 
 def evaluation_settings(cfg: DictConfig) -> dict[str, Any]:
-    """The learner's ``audit`` (never for a person), ``eval_episodes`` and ``eval_horizon``."""
+    """The learner's ``audit`` (never for a person), ``eval_episodes``, ``eval_horizon`` and
+    ``eval_iterations``."""
     return {
         "audit": bool(cfg.audit) and not human_supervisor(cfg),
         "eval_episodes": int(cfg.eval_episodes),
         "eval_horizon": cfg.eval_horizon,
+        "eval_iterations": str(cfg.eval_iterations),
     }

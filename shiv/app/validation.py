@@ -23,6 +23,7 @@ from shiv.app.config import (
     AUTO,
     AUTO_KEYS,
     CONTROL_TYPE_OF_KIND,
+    EVAL_ITERATIONS,
     EXPERIMENTS,
     METHOD_SCHEMAS,
     ORACLES,
@@ -230,6 +231,16 @@ def validate(cfg: DictConfig) -> None:
         "eval_episodes",
         cfg.eval_episodes,
         "an integer >= 1 (evaluation episodes per iteration)",
+    )
+    _require(
+        cfg.eval_iterations in EVAL_ITERATIONS,
+        "eval_iterations",
+        cfg.eval_iterations,
+        f"one of {EVAL_ITERATIONS} (every iteration's policy evaluated, or iteration 0's and "
+        "the last one's)",
+    )
+    _require(
+        isinstance(cfg.audit, bool), "audit", cfg.audit, "true or false (audit every roll-out)"
     )
     _require(
         cfg.eval_horizon is None or (isinstance(cfg.eval_horizon, int) and cfg.eval_horizon >= 1),

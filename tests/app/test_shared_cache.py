@@ -114,7 +114,9 @@ def test_a_changed_domain_policy_or_d0_setting_misses(compose_cfg, override):
         "domain.kernel.min_scale=0.5",
         "domain.sigma=3",
         "domain.eps=quantile:0.9",
-        # Iteration 0's audit labels are the supervisor's, whoever reads them.
+        # Iteration 0 is evaluated whichever iterations are, and its audit labels are the
+        # supervisor's whoever reads them.
+        "eval_iterations=ends",
         "audit=false",
     ],
 )

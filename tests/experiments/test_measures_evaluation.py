@@ -9,6 +9,7 @@ import pytest
 
 from shiv.experiments.measures import (
     can_normalise,
+    has_evaluation,
     learning_curves,
     measured_costs,
     normalisation_constants,
@@ -220,3 +221,24 @@ def test_table1_flag_share_of_the_first_roll_out_and_its_regimes():
     assert "From sigma 150 on" in text
     assert "nearly every state (at least 98 %): 1;" in text
     assert "changes the flags: none; on the plateau: 150, 350." in text
+
+
+def test_runs_evaluated_only_at_their_ends_still_use_the_evaluation_columns():
+    """eval_iterations=ends: iteration 0 (C_base) and the last are evaluated, the others NaN
+    by design; the measures still use the evaluation, where it is (Table I reads only those)."""
+    nan = float("nan")
+    rows = runs("shiv", 0, [10, 10, 10], [8, nan, 2], sup=10, sup_eval=2.0) + runs(
+        "shiv", 1, [10, 10, 10], [6, nan, 2], sup=10, sup_eval=2.0
+    )
+    frame = pd.DataFrame(rows).assign(eval_iterations="ends")
+    assert has_evaluation(frame)
+    assert normalisation_constants(frame) == (7.0, 2.0)
+    curves = learning_curves(frame).set_index("iteration")
+    assert curves.loc[2, "performance_mean"] == pytest.approx(1.0)
+    assert np.isnan(curves.loc[1, "performance_mean"])
+    # A NaN that no setting explains (a run that evaluated all its iterations, or iteration
+    # 0) is not taken for one: the roll-out's costs are used, as before.
+    assert not has_evaluation(frame.assign(eval_iterations="all"))
+    first = frame.copy()
+    first.loc[first["iteration"] == 0, "eval_cost"] = nan
+    assert not has_evaluation(first)

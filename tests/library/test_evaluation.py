@@ -106,3 +106,40 @@ def test_grasping_evaluation_reports_success_and_knocked_objects():
     assert c_sup.mean == pytest.approx(
         c_sup.extras["knocked"] + 10 * (1 - c_sup.extras["success_rate"])
     )
+
+
+def test_eval_iterations_ends_scores_only_the_first_and_the_last_policy():
+    every = learn(eval_episodes=3, eval_horizon=8, audit=True)
+    ends = learn(eval_episodes=3, eval_horizon=8, audit=True, eval_iterations="ends")
+    assert [bool(r.measures.get("eval_cost") is not None) for r in ends] == [
+        True,
+        False,
+        False,
+        True,
+    ]
+    for a, b in zip(every, ends, strict=True):
+        skipped = {k: v for k, v in a.measures.items() if k.startswith("eval_")}
+        kept = {k: v for k, v in a.measures.items() if k not in skipped}
+        assert (a.cost, a.train_error, a.n_train, a.states_labeled, a.n_queried) == (
+            b.cost,
+            b.train_error,
+            b.n_train,
+            b.states_labeled,
+            b.n_queried,
+        )
+        if b.iteration in (0, 3):
+            assert b.measures == a.measures
+        else:
+            assert b.measures == kept and b.timings["eval"] == 0.0
+
+
+def test_eval_iterations_ends_scores_the_iteration_the_stop_rule_ends_at():
+    costs = [r.cost for r in learn()]
+    stop = next(c for k, c in enumerate(costs) if k > 0 and c < min(costs[:k]))
+    every = learn(eval_episodes=2, eval_horizon=8, stop_cost=stop)
+    ends = learn(eval_episodes=2, eval_horizon=8, stop_cost=stop, eval_iterations="ends")
+    # stopped at an iteration that is neither iteration 0 nor the last of the schedule
+    assert 1 < len(ends) == len(every) < len(costs)
+    assert ends[-1].measures == every[-1].measures and "eval_cost" in ends[-1].measures
+    with pytest.raises(ValueError, match="eval_iterations"):
+        learn(eval_episodes=2, eval_iterations="middle")

@@ -128,6 +128,7 @@ def test_method_override_replaces_domain_default(compose_cfg):
         ("method.nu_r=2", "method.nu_r"),
         ("iterations=0", "iterations"),
         ("horizon=-3", "horizon"),
+        ("eval_iterations=middle", "eval_iterations"),
     ],
 )
 def test_out_of_range_values_name_key_and_range(compose_cfg, override, key):
@@ -200,3 +201,38 @@ def test_a_budget_never_changes_another_selectors_parameters(compose_cfg):
     selector = make_selector(cfg.method, engine=None, seed=0)
     assert "budget" not in selector.get_params()
     assert selector.get_params()["sigma"] == cfg.domain.sigma
+
+
+@pytest.mark.parametrize(
+    ("sweep", "method", "audit", "evaluated"),
+    [
+        ("fig3_driving", "shiv", True, "all"),
+        ("fig3_driving", "dagger", False, "all"),
+        ("fig4_grasping", "random", False, "all"),
+        ("fig5_needle", "shiv", True, "all"),
+        ("budget_needle", "shiv", False, "all"),
+        ("budget_driving", "random", False, "all"),
+        ("table1_sigma_sensitivity", "shiv", False, "ends"),
+        ("sigma_procedure", "shiv", False, "ends"),
+    ],
+)
+def test_each_sweep_computes_what_its_artifact_reads(compose_cfg, sweep, method, audit, evaluated):
+    """studies/evaluation_cuts.py, rule 1: the audit only where an artifact reads it (SHIV's
+    runs of Fig. 3-5), every iteration evaluated but in Table I and the sigma procedure."""
+    rate = ["method.rate=0.1"] if method == "random" else []
+    cfg = compose_cfg([f"sweep={sweep}", f"method={method}", "seed=5000", *rate])
+    validate(cfg)
+    assert cfg.audit is audit
+    assert cfg.eval_iterations == evaluated
+
+
+def test_a_single_run_evaluates_and_audits_everything_by_default(compose_cfg):
+    cfg = compose_cfg(["domain=driving", "method=dagger"])
+    assert cfg.audit is True and cfg.eval_iterations == "all"
+
+
+def test_the_apps_eval_iterations_are_the_learners():
+    from shiv.app.config import EVAL_ITERATIONS
+    from shiv.learner import EVAL_ITERATIONS as LEARNER
+
+    assert EVAL_ITERATIONS == LEARNER
