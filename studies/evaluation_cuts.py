@@ -1,7 +1,7 @@
 """Decides what evaluation and audit each paper sweep computes (``eval_iterations`` and
 ``audit`` in ``conf/sweep/*.yaml``: only what an artifact reads) and ``domain.eval_episodes``
-for driving and grasping (fewer episodes only where the figures' bands stay within 5 %), by
-rules written here before any measurement; its table is
+for driving and grasping (fewer episodes only where the figures' bands stay within 5 %: grasping
+10 -> 9, driving stays 2), by rules written here before any measurement; its table is
 ``studies/results/evaluation_cuts.csv`` and docs/domains.md's "Evaluation episodes". Re-run
 the episode measurement (about 20 min on one core) with ``python studies/evaluation_cuts.py
 --out outputs/studies/evaluation_cuts --csv studies/results/evaluation_cuts.csv`` (finished
@@ -154,10 +154,9 @@ def run_one(domain: str, method: str, seed: int, out: Path) -> pd.DataFrame:
     elif not supervisor.is_file():
         raise RuntimeError(f"{run_dir}: reused without {SUPERVISOR_FILE}; delete it to re-run")
     frame = read_results(run_dir / "results.csv")
-    frame["run_dir"] = str(run_dir)
-    frame["ended_by"] = read_manifest(run_dir)["ended_by"]
     sup = pd.read_csv(supervisor)["cost"].to_numpy(float)
     columns = {f"supervisor_{EPISODE}{i}": cost for i, cost in enumerate(sup)}
+    columns.update(run_dir=str(run_dir), ended_by=read_manifest(run_dir)["ended_by"])
     del results
     return pd.concat([frame, pd.DataFrame(columns, index=frame.index)], axis=1)
 

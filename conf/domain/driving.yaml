@@ -52,6 +52,9 @@ domain:
   # start points anywhere along the lap. Measured with DAgger on development tracks 5000-5001
   # (docs/domains.md): SE / span 0.017 with 1, 0.012 with 2 (an estimable SE) at 1.8x an
   # iteration's roll-out time; k shorter episodes of T/k frames measure worse (0.028-0.040).
+  # 1 episode would widen the figure band on fresh development tracks 5200-5219 by 1.24x for
+  # DAgger (SHIV 1.00x), beyond the 5 % the rule allows: 2 stays (studies/evaluation_cuts.py,
+  # rule 2; studies/results/evaluation_cuts.csv).
   eval_episodes: 2
   quick:
     iterations: 2

@@ -37,10 +37,13 @@ domain:
     # (target_std 0.03 x table width 100 / position_unit 4), which one demonstration
     # cannot show.
     min_scale: 0.75
-  # Each policy's cost: the mean over 10 evaluation episodes (targets and clutter of the
+  # Each policy's cost: the mean over 9 evaluation episodes (targets and clutter of the
   # trial's distribution), since one grasp is a coin: SE / span 0.46 with 1, 0.21 with 5, 0.15
   # with 10 (DAgger, development seeds 5000-5003, docs/domains.md); short episodes never grasp.
-  eval_episodes: 10
+  # 9, not 10: the fewest whose figure band on fresh development trials 5200-5219 stays
+  # within 5 % of 10's, for DAgger (1.010x) and SHIV (1.024x); 8 gives 1.14-1.16x
+  # (studies/evaluation_cuts.py, rule 2; every candidate in studies/results/evaluation_cuts.csv).
+  eval_episodes: 9
   quick:
     iterations: 2
     horizon: 200
