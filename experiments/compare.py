@@ -1,11 +1,13 @@
 """``python -m shiv.experiments.compare A B``: do two reproductions hold the same results?
 
 Compares every file below two output directories of ``make reproduce-paper`` (or two sweep
-directories): byte for byte, and for CSVs value for value once the columns that record *how*
+directories): byte for byte, and for CSVs value for value (an int and a float of the same
+number agree) once the columns that record *how*
 a run went rather than *what* it found are set aside (wall-clock times, and ``config_hash``,
 which includes the code's fingerprint and so changes with any edit). Files that name the
 machine, the output path or the attempt are skipped: Hydra's ``.hydra/`` records,
 ``multirun.yaml``, the log files, the manifests (whose digests cover the time columns), the
+markers of a run reused or adopted from another directory (``.reused``, ``.adopted``), the
 shared-work cache and the time table (``timing.csv``).
 Exit status 0 when every compared file agrees, 1 otherwise, so a restructure or a refactor
 can be checked with one command::
@@ -22,6 +24,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 #: Columns that describe the run's circumstances, not its results.
@@ -30,7 +33,7 @@ CIRCUMSTANCE_COLUMNS = ("wall_time_s", "config_hash")
 #: shared-work cache, which holds no result of its own and exists only when it was on, and
 #: the time table, which holds only how long things took).
 SKIPPED_PARTS = ("logs", ".hydra", "cache")
-SKIPPED_NAMES = ("multirun.yaml", "manifest.json", "timing.csv", ".reused")
+SKIPPED_NAMES = ("multirun.yaml", "manifest.json", "timing.csv", ".reused", ".adopted")
 
 
 def is_circumstance(column: str) -> bool:
@@ -62,7 +65,22 @@ def same_values(a: Path, b: Path, ignored: tuple[str, ...] = ()) -> bool:
     if list(fa.columns) != list(fb.columns):
         return False
     kept = [c for c in fa.columns if not is_circumstance(c)]
-    return fa[kept].equals(fb[kept])
+    return all(same_column(fa[c], fb[c]) for c in kept)
+
+
+def same_column(a: pd.Series, b: pd.Series) -> bool:
+    """Equal values, NaN where the other has NaN. A column of ints and one of floats agree
+    when they hold the same numbers: a parameter given as ``200`` in one run and ``200.0`` in
+    another is one value (``shiv.app.run_identity.normal_numbers``: the same run; a run
+    adopted from another directory keeps the other's spelling)."""
+    if a.equals(b):
+        return True
+    numbers = all(
+        pd.api.types.is_numeric_dtype(s) and not pd.api.types.is_bool_dtype(s) for s in (a, b)
+    )
+    if not numbers or len(a) != len(b) or a.dtype == b.dtype:
+        return False
+    return bool(np.array_equal(a.to_numpy(float), b.to_numpy(float), equal_nan=True))
 
 
 @dataclass

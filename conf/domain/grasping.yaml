@@ -50,6 +50,8 @@ domain:
   # Each policy's cost: the mean over 10 evaluation episodes (targets and clutter of the
   # trial's distribution), since one grasp is a coin: SE / span 0.46 with 1, 0.21 with 5, 0.15
   # with 10 (DAgger, development seeds 5000-5003, docs/domains.md); short episodes never grasp.
+  # Rule 2 of studies/evaluation_cuts.py found 9 within 5 % of 10's band (1.010x) on trials
+  # 5200-5219, but under the first demonstrator; not yet re-measured under today's, so 10 stays.
   eval_episodes: 10
   quick:
     iterations: 2
