@@ -1,8 +1,10 @@
 """The committed paper-scale results (``docs/paper-results/``) are in the form the code writes now.
 
-They come from one run of ``make reproduce-paper`` at paper scale, hours on 2 cores, so no test
-regenerates them; these tests catch the other way they go stale: the code gains a column, a
-unit or an artifact and the committed files still have the old shape.
+They come from one run of ``make reproduce-paper`` at paper scale (the paper's scope: Fig. 3-6,
+Table I and the sigma procedure), perhaps with some of the study's artifacts added into the same
+output, the better part of an hour on 2 cores, so no test regenerates them; these tests catch the
+other way they go stale: the code gains a column, a unit or an artifact of the paper's scope and
+the committed files still have the old shape.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from shiv.experiments.registry import ARTIFACTS, Unit
+from shiv.experiments.registry import NAMES, SCOPES, Unit
 from shiv.experiments.report.summary import COLUMNS
 
 RESULTS = Path(__file__).resolve().parents[2] / "docs" / "paper-results"
@@ -32,8 +34,11 @@ def test_summary_is_paper_scale(summary: pd.DataFrame) -> None:
     assert set(summary["scale"]) == {"paper"}
 
 
-def test_summary_covers_every_artifact_of_the_registry(summary: pd.DataFrame) -> None:
-    assert list(dict.fromkeys(summary["artifact"])) == [entry.name for entry in ARTIFACTS]
+def test_summary_covers_every_artifact_of_the_paper_scope(summary: pd.DataFrame) -> None:
+    """Every artifact of the paper's scope, and any other in the registry's order."""
+    names = list(dict.fromkeys(summary["artifact"]))
+    assert set(SCOPES["paper"]) <= set(names)
+    assert names == [name for name in NAMES if name in names]
 
 
 def test_summary_units_are_the_units_the_code_knows(summary: pd.DataFrame) -> None:
@@ -43,7 +48,7 @@ def test_summary_units_are_the_units_the_code_knows(summary: pd.DataFrame) -> No
 def test_every_artifact_has_a_measured_value(summary: pd.DataFrame) -> None:
     """No artifact's sweep failed or was skipped: each has at least one measured quantity."""
     measured = summary.dropna(subset=["ours"]).groupby("artifact").size()
-    assert sorted(measured.index) == sorted(entry.name for entry in ARTIFACTS)
+    assert sorted(measured.index) == sorted(set(summary["artifact"]))
 
 
 def test_report_opens_with_findings_and_ablations_have_their_controls() -> None:
