@@ -301,14 +301,22 @@ class SweepSpec:
 def compose_sweep(name: str) -> SweepSpec:
     """``config`` with ``sweep=<name>``, composed as ``shiv-run -m sweep=<name>`` composes it.
 
-    Composed once per process (Hydra's global state is set up and cleared around it, so it
-    must not be called from inside a running Hydra application).
+    Composed once per process: with Hydra's global state set up and cleared around it, or,
+    where the caller has set it up (the reproduction composes its jobs inside one
+    ``initialize_config_module``, and its report may ask for a sweep it did not plan), with
+    the caller's.
     """
+    from hydra.core.global_hydra import GlobalHydra
+
     from shiv.app.config import register_configs
 
     register_configs()
-    with initialize_config_module(config_module="shiv.conf", version_base=None):
-        cfg = compose("config", overrides=[f"sweep={name}"], return_hydra_config=True)
+    overrides = [f"sweep={name}"]
+    if GlobalHydra.instance().is_initialized():
+        cfg = compose("config", overrides=overrides, return_hydra_config=True)
+    else:
+        with initialize_config_module(config_module="shiv.conf", version_base=None):
+            cfg = compose("config", overrides=overrides, return_hydra_config=True)
     hydra = cfg.hydra
     params = OmegaConf.to_container(hydra.sweeper.params, resolve=False) or {}
     subdir = OmegaConf.to_container(hydra.sweep, resolve=False).get("subdir")

@@ -116,3 +116,18 @@ def test_the_report_prints_by_unit_not_by_name():
     assert fmt(float("nan"), "fraction") == "n/a"
     assert points(-0.05, "fraction") == "5.0 points"
     assert points(12.0, "states labelled") == "12 labels"
+
+
+def test_a_sweep_composes_inside_the_reproductions_hydra_context():
+    """The reproduction composes its jobs inside one ``initialize_config_module``, and its
+    report (the claims' confirmation plan) may ask for a sweep it did not plan: composing it
+    there must not try to initialise Hydra a second time."""
+    from hydra import initialize_config_module
+
+    name = "budget_driving_centre"
+    compose_sweep.cache_clear()
+    with initialize_config_module(config_module="shiv.conf", version_base="1.3"):
+        spec = compose_sweep(name)
+    compose_sweep.cache_clear()
+    assert spec == compose_sweep(name)
+    assert "method" in spec.params
