@@ -59,7 +59,12 @@ def test_no_process_outlives_a_reproduction_killed_with_sigkill(tmp_path):
         "--out",
         str(out),
     ]
-    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # A session of its own: its workers' process group is then the reproduction's, not this
+    # test's, so the sweep below looks only at what the reproduction started (and never kills
+    # pytest and what runs it).
+    proc = subprocess.Popen(
+        command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
     deadline = time.monotonic() + 300
     seen: set[int] = set()
     while not list(out.rglob(MANIFEST_FILE)) and time.monotonic() < deadline:
@@ -68,7 +73,7 @@ def test_no_process_outlives_a_reproduction_killed_with_sigkill(tmp_path):
         time.sleep(0.05)
     seen |= descendants(proc.pid)
     assert len(seen) >= 2, f"expected the pool's workers, saw {sorted(seen)}"
-    groups = {os.getpgid(p) for p in seen if alive(p)}
+    groups = {os.getpgid(p) for p in seen if alive(p)} - {os.getpgid(0)}
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     time.sleep(5)
