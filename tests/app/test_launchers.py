@@ -6,9 +6,10 @@ SHIV's random control) through ``reproduce(launcher="ray")``, checks the runs an
 artifact, then runs the same with the local pool and checks that no run was recomputed: a
 run's identity is its resolved config, whichever launcher ran it. The submitit test runs the
 same artifact's sweep through Hydra's submitit_local launcher, checks that it aggregates when
-it ends (DAgger and SHIV: a plain sweep has no random control), then runs the sweep again through the joblib launcher into the same directory and
-checks that no run was recomputed. The tests need the ``ray`` and ``slurm`` extras and are
-skipped without them; they are slow (CI runs them with ``make test-slow``).
+it ends (DAgger and SHIV: a plain sweep has no random control), then runs the sweep again
+through the joblib launcher into the same directory and checks that no run was recomputed.
+The tests need the ``ray`` and ``slurm`` extras and are skipped without them; they are slow
+(CI runs them with ``make test-slow``).
 """
 
 from __future__ import annotations
