@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from shiv.app.run_identity import write_manifest
+from shiv.app.run_identity import exact_floats, write_manifest
 from shiv.experiments.artifacts import aggregate, kind_of
 from shiv.experiments.artifacts.equal_budget import (
     against_random,
@@ -248,8 +248,9 @@ def test_the_per_seed_file_gives_back_every_interval_against_random(tmp_path):
     frame.loc[online, "cost"] += rng.normal(0, 0.5, online.sum())
     write_runs(tmp_path / "runs", frame)
     aggregate("budget_needle", tmp_path / "runs", tmp_path)
-    per_seed = pd.read_csv(tmp_path / "budget_needle_per_seed.csv")
-    versus = pd.read_csv(tmp_path / "budget_needle_vs_random.csv")
+    # The very floats written (older pandas' default parser can be off in the last bit).
+    per_seed = pd.read_csv(tmp_path / "budget_needle_per_seed.csv", **exact_floats())
+    versus = pd.read_csv(tmp_path / "budget_needle_vs_random.csv", **exact_floats())
     assert list(per_seed.columns[:3]) == ["selector", "budget", "seed"]
     for _, row in versus.iterrows():
         seeds = per_seed[
