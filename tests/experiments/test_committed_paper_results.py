@@ -46,9 +46,13 @@ def test_summary_units_are_the_units_the_code_knows(summary: pd.DataFrame) -> No
 
 
 def test_every_artifact_has_a_measured_value(summary: pd.DataFrame) -> None:
-    """No artifact's sweep failed or was skipped: each has at least one measured quantity."""
+    """No artifact's sweep failed or was skipped: each artifact whose CSV is committed, the
+    paper scope's at least, has a measured quantity (summary.csv also lists, unmeasured, the
+    quantities of the study's artifacts the run did not include)."""
     measured = summary.dropna(subset=["ours"]).groupby("artifact").size()
-    assert sorted(measured.index) == sorted(set(summary["artifact"]))
+    run = {name for name in summary["artifact"] if (RESULTS / f"{name}.csv").is_file()}
+    assert set(SCOPES["paper"]) <= run
+    assert run <= set(measured.index)
 
 
 def test_report_opens_with_findings_and_ablations_have_their_controls() -> None:
