@@ -1,7 +1,8 @@
 """Decides what evaluation and audit each paper sweep computes (``eval_iterations`` and
 ``audit`` in ``conf/sweep/*.yaml``: only what an artifact reads) and ``domain.eval_episodes``
-for driving and grasping (fewer episodes only where the figures' bands stay within 5 %: grasping
-10 -> 9, driving stays 2), by rules written here before any measurement; its table is
+for driving and grasping (fewer episodes only where the figures' bands stay within 5 %: driving
+stays 2; grasping's 9 passed under the first grasping demonstrator, so grasping stays 10 until
+this is re-run under today's), by rules written here before any measurement; its table is
 ``studies/results/evaluation_cuts.csv`` and docs/domains.md's "Evaluation episodes". Re-run
 the episode measurement (about 20 min on one core) with ``python studies/evaluation_cuts.py
 --out outputs/studies/evaluation_cuts --csv studies/results/evaluation_cuts.csv`` (finished
