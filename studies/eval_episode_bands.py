@@ -1,5 +1,6 @@
-"""Decided ``domain.eval_episodes`` (needle 5, driving 2, grasping 10; grasping's is 9 since
-``studies/evaluation_cuts.py``, rule 2, which reads each k exactly): the band each number of
+"""Decided ``domain.eval_episodes`` (needle 5, driving 2, grasping 10; rule 2 of
+``studies/evaluation_cuts.py``, which reads each k exactly, kept driving's 2 and may cut
+grasping's to 9 once re-run under today's demonstrator): the band each number of
 evaluation episodes gives a learning curve against its time, measured with DAgger and SHIV
 on development seeds (docs/domains.md, "Evaluation episodes"; its table is
 ``studies/results/eval_episode_bands.csv``). Re-run it on saved sweeps with
