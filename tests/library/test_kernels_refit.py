@@ -8,6 +8,7 @@ import inspect
 
 import numpy as np
 import pytest
+from kernel_data import brute_sqdist, hog_like
 from sklearn.base import BaseEstimator
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import OneClassSVM
@@ -18,28 +19,6 @@ from shiv.kernels import (
     fit_level_set,
     fit_standardisation,
 )
-
-
-def brute_sqdist(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    return ((A[:, None, :] - B[None, :, :]) ** 2).sum(axis=2)
-
-
-def hog_like(seed: int, n: int, d: int) -> np.ndarray:
-    """Non-negative, low-rank-plus-noise, clustered features with some dead dimensions."""
-    rng = np.random.default_rng(seed)
-    centres = rng.normal(size=(4, 8))
-    latent = centres[rng.integers(0, 4, n)] + 0.7 * rng.normal(size=(n, 8))
-    X = np.maximum(latent @ np.abs(rng.normal(size=(8, d))) + 1.5 * rng.normal(size=(n, d)), 0)
-    X[:, :20] = 0.0
-    return X
-
-
-@pytest.fixture
-def small() -> np.ndarray:
-    rng = np.random.default_rng(0)
-    X = rng.normal(size=(120, 6)) * np.array([1.0, 5.0, 0.1, 2.0, 1.0, 3.0])
-    X[:, 4] = 7.0
-    return X
 
 
 def scaler_reference(D: np.ndarray, floor: float) -> tuple[np.ndarray, np.ndarray]:
